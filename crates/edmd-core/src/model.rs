@@ -1,0 +1,84 @@
+//! The contract between an engine (beads, discs, your own shapes) and the event loop.
+
+use crate::event::Event;
+use crate::observe::Observer;
+
+/// Which particles an executed event changed, so the scheduler knows what to predict again.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Outcome {
+    /// The trajectory of one particle changed (a wall collision, a periodic wrap): all its
+    /// events are stale and are predicted anew.
+    One(usize),
+    /// The trajectories of two particles changed (a pair collision).
+    Two(usize, usize),
+    /// A particle crossed a cell face: its trajectory is unchanged, so its pending events stay
+    /// valid, but it has new neighbours. The model predicts only what is new
+    /// ([`Model::predict_regrouped`]).
+    Regrouped(usize),
+}
+
+/// An event-driven model: particles, their boundaries and their collision rule.
+///
+/// The event loop ([`crate::Simulation`]) and every scheduler are generic over this trait, so
+/// each engine is compiled into its own loop with no dynamic dispatch.
+///
+/// Contract, which the schedulers rely on for identical event sequences:
+/// - predictions are pure functions of the particles' stored states (positions at their own
+///   clocks, velocities): never of the time the prediction is made. Predict a pair from the later
+///   of the two clocks, and compute pair `(i, j)` identically whichever of the two asks;
+/// - no event is predicted before the later clock of its participants;
+/// - candidate partners are symmetric: if `predict(i)` reports a pair with `j`, `predict(j)`
+///   reports it with `i`.
+pub trait Model {
+    /// Number of particles.
+    fn len(&self) -> usize;
+
+    /// True if there are no particles.
+    fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// The collision counter of particle `i`: it changes whenever `i`'s trajectory changes.
+    fn counter(&self, i: usize) -> u32;
+
+    /// Is a popped event still valid? By default: the counters it was predicted with are current.
+    #[inline]
+    fn is_current(&self, event: &Event) -> bool {
+        match event.kind {
+            crate::EventKind::Pair => {
+                self.counter(event.i as usize) == event.count_i
+                    && self.counter(event.j as usize) == event.count_j
+            }
+            _ => self.counter(event.i as usize) == event.count_i,
+        }
+    }
+
+    /// Reports every event of particle `i` that follows from the current state: pairs with its
+    /// candidate partners (neighbours, cell mates), its boundary events, its next cell crossing.
+    fn predict<F: FnMut(Event)>(&self, i: usize, sink: &mut F);
+
+    /// After a [`Outcome::Regrouped`] crossing: reports the events that the crossing made
+    /// possible (pairs with new neighbours, the next crossing). The default predicts everything
+    /// again, which is correct when the model's crossing events are validated by their own
+    /// counter (see [`Model::is_current`]).
+    fn predict_regrouped<F: FnMut(Event)>(&self, i: usize, sink: &mut F) {
+        self.predict(i, sink);
+    }
+
+    /// Reports, with no acceleration structure, every pair event of every pair and every
+    /// boundary event: the O(N²) reference that the all-pairs scan uses every step.
+    fn predict_all<F: FnMut(Event)>(&self, sink: &mut F);
+
+    /// Carries out a valid event at `event.time`, telling `observer` about collisions.
+    fn execute<O: Observer>(&mut self, event: &Event, observer: &mut O) -> Outcome;
+
+    /// Moves every particle's clock to `t`.
+    fn synchronise(&mut self, t: f64);
+
+    /// Moves the time origin forward by `shift` (every stored time decreases by `shift`).
+    /// Called after [`Model::synchronise`]`(shift)`.
+    fn rebase(&mut self, shift: f64);
+
+    /// Total kinetic energy, computed from the velocities.
+    fn kinetic_energy(&self) -> f64;
+}

@@ -1,0 +1,232 @@
+//! Scene-file pieces every engine shares: the stop condition, the scheduler, the collision rule
+//! and its collapse regularisation. The engines add their geometry and particles. Every struct
+//! rejects unknown keys.
+
+use crate::error::{EdmdError, Result};
+use crate::rule::{CollisionRule, Constant, Elastic, Restitution, SpeedThreshold, TcModel};
+use crate::sim::{Limits, Stop};
+use serde::{Deserialize, Deserializer, Serialize};
+
+/// Accepts a count written as an integer or as an integer-valued float (`1e6`).
+pub fn count<'de, D: Deserializer<'de>>(d: D) -> std::result::Result<Option<u64>, D::Error> {
+    let x: Option<f64> = Option::deserialize(d)?;
+    match x {
+        None => Ok(None),
+        Some(x) if x >= 0.0 && x.fract() == 0.0 && x < 1.8e19 => Ok(Some(x as u64)),
+        Some(x) => Err(serde::de::Error::custom(format!(
+            "expected a non-negative whole number, got {x}"
+        ))),
+    }
+}
+
+/// `"stop"`: exactly one of `time`, `collisions`, `quiescent`, and an optional safety cap.
+#[derive(Debug, Clone, Default, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct StopSpec {
+    /// Stop at this absolute time.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub time: Option<f64>,
+    /// Stop after this many collisions.
+    #[serde(default, deserialize_with = "count", skip_serializing_if = "Option::is_none")]
+    pub collisions: Option<u64>,
+    /// Stop when no further collision can happen.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub quiescent: Option<bool>,
+    /// Safety cap on collisions (default 10⁹); a run that reaches it reports `collision_cap`.
+    #[serde(default, deserialize_with = "count", skip_serializing_if = "Option::is_none")]
+    pub max_collisions: Option<u64>,
+}
+
+impl StopSpec {
+    /// The stop condition and the limits. `can_end_quiet` says whether the geometry lets a
+    /// system become quiescent (it needs an open end); `start` is the scene's start time.
+    pub fn resolve(&self, can_end_quiet: bool, start: f64) -> Result<(Stop, u64)> {
+        let given = [
+            self.time.is_some(),
+            self.collisions.is_some(),
+            self.quiescent.is_some(),
+        ];
+        if given.iter().filter(|&&g| g).count() != 1 {
+            return Err(EdmdError::scene(
+                "stop",
+                "give exactly one of `time`, `collisions`, `quiescent`",
+            ));
+        }
+        let stop = if let Some(t) = self.time {
+            crate::error::finite(|| "stop.time".into(), t)?;
+            if t < start {
+                return Err(EdmdError::scene(
+                    "stop.time",
+                    format!("stop time {t} lies before the start time {start}"),
+                ));
+            }
+            Stop::Time(t)
+        } else if let Some(k) = self.collisions {
+            Stop::Collisions(k)
+        } else {
+            if self.quiescent != Some(true) {
+                return Err(EdmdError::scene("stop.quiescent", "must be true if given"));
+            }
+            if !can_end_quiet {
+                return Err(EdmdError::scene(
+                    "stop.quiescent",
+                    "a closed box (walls or periodic at both ends) never becomes quiescent; open one end or stop at a time or a number of collisions",
+                ));
+            }
+            Stop::Quiescent
+        };
+        let cap = self
+            .max_collisions
+            .unwrap_or(Limits::default().max_collisions);
+        Ok((stop, cap))
+    }
+}
+
+/// `"scheduler"`: how the next event is found.
+#[derive(Debug, Clone, Copy, Default, Deserialize, Serialize, PartialEq, Eq)]
+#[serde(rename_all = "kebab-case")]
+pub enum SchedulerKind {
+    /// Binary heap of predicted events (O(log N) per event). The default.
+    #[default]
+    Queue,
+    /// Reference scan of all pairs every step (O(N²) per event).
+    AllPairs,
+}
+
+/// `"collapse.model"`: the regularisation of inelastic collapse.
+#[derive(Debug, Clone, Copy, Default, Deserialize, Serialize, PartialEq, Eq)]
+#[serde(rename_all = "kebab-case")]
+pub enum CollapseModel {
+    /// None: a collapse is detected and reported.
+    #[default]
+    None,
+    /// The TC model with contact time `tc`.
+    Tc,
+    /// Elastic below the normal approach speed `v_min`.
+    SpeedThreshold,
+}
+
+/// `"collapse"`: regularisation and detection of inelastic collapse.
+#[derive(Debug, Clone, Default, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct CollapseSpec {
+    /// Which regularisation.
+    #[serde(default)]
+    pub model: CollapseModel,
+    /// Contact time of the TC model.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub tc: Option<f64>,
+    /// Speed threshold.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub v_min: Option<f64>,
+    /// Detect runaway event rates and stop with status `collapse` (default true).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub detect: Option<bool>,
+}
+
+/// The collision rule a scene asks for, before it is handed to a generic engine.
+#[derive(Debug, Clone)]
+pub enum RuleChoice {
+    /// e = e_w = 1 and no regularisation.
+    Elastic(Elastic),
+    /// Constant restitution.
+    Constant(Constant),
+    /// The TC model.
+    Tc(TcModel),
+    /// The speed threshold.
+    SpeedThreshold(SpeedThreshold),
+}
+
+/// Something generic over the collision rule: lets a caller turn a [`RuleChoice`] into a
+/// monomorphised engine without naming every combination.
+pub trait RuleVisitor {
+    /// What the visit returns.
+    type Output;
+    /// Called with the concrete rule.
+    fn visit<R: CollisionRule + Clone + Send + 'static>(self, rule: R) -> Self::Output;
+}
+
+impl RuleChoice {
+    /// Picks the rule for restitutions `e`, `e_w`, an optional collapse spec and `n` particles.
+    /// An elastic scene without regularisation gets the zero-cost [`Elastic`] rule.
+    pub fn new(e: f64, e_w: f64, collapse: Option<&CollapseSpec>, n: usize) -> Result<Self> {
+        let pair = Restitution::new("restitution", e)?;
+        let wall = Restitution::new("wall_restitution", e_w)?;
+        let spec = collapse.cloned().unwrap_or_default();
+        Ok(match spec.model {
+            CollapseModel::None => {
+                if spec.tc.is_some() || spec.v_min.is_some() {
+                    return Err(EdmdError::scene(
+                        "collapse",
+                        "`tc` and `v_min` need `model` set to \"tc\" or \"speed-threshold\"",
+                    ));
+                }
+                if e == 1.0 && e_w == 1.0 {
+                    Self::Elastic(Elastic)
+                } else {
+                    Self::Constant(Constant { pair, wall })
+                }
+            }
+            CollapseModel::Tc => {
+                let tc = spec
+                    .tc
+                    .ok_or_else(|| EdmdError::scene("collapse.tc", "the TC model needs `tc`"))?;
+                Self::Tc(TcModel::new(n, pair, wall, tc)?)
+            }
+            CollapseModel::SpeedThreshold => {
+                let v_min = spec.v_min.ok_or_else(|| {
+                    EdmdError::scene("collapse.v_min", "the speed threshold needs `v_min`")
+                })?;
+                if !(v_min.is_finite() && v_min >= 0.0) {
+                    return Err(EdmdError::scene(
+                        "collapse.v_min",
+                        format!("must be finite and >= 0, got {v_min}"),
+                    ));
+                }
+                Self::SpeedThreshold(SpeedThreshold { pair, wall, v_min })
+            }
+        })
+    }
+
+    /// Hands the concrete rule to `v`.
+    pub fn visit<V: RuleVisitor>(self, v: V) -> V::Output {
+        match self {
+            Self::Elastic(r) => v.visit(r),
+            Self::Constant(r) => v.visit(r),
+            Self::Tc(r) => v.visit(r),
+            Self::SpeedThreshold(r) => v.visit(r),
+        }
+    }
+}
+
+/// Reads a scene value of type `T` from JSON text, turning serde's message (which names the
+/// unknown or mistyped key, and the line) into an [`EdmdError::Parse`].
+pub fn from_json<T: serde::de::DeserializeOwned>(text: &str) -> Result<T> {
+    serde_json::from_str(text).map_err(|e| EdmdError::Parse(e.to_string()))
+}
+
+/// Checks that every number in `xs` is finite, naming `key[k]`.
+pub fn all_finite(key: &str, xs: impl IntoIterator<Item = f64>) -> Result<()> {
+    for (k, x) in xs.into_iter().enumerate() {
+        crate::error::finite(|| format!("{key}[{k}]"), x)?;
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn stop_needs_exactly_one_condition_and_quiescent_needs_an_open_end() {
+        let s: StopSpec = from_json(r#"{"time": 1, "collisions": 2}"#).unwrap();
+        assert!(s.resolve(true, 0.0).is_err());
+        let s: StopSpec = from_json(r#"{"quiescent": true}"#).unwrap();
+        let e = s.resolve(false, 0.0).unwrap_err().to_string();
+        assert!(e.contains("never becomes quiescent"), "{e}");
+        let s: StopSpec = from_json(r#"{"collisions": 1e6, "max_collisions": 5}"#).unwrap();
+        assert_eq!(s.resolve(false, 0.0).unwrap(), (Stop::Collisions(1_000_000), 5));
+        let e = from_json::<StopSpec>(r#"{"tme": 1}"#).unwrap_err().to_string();
+        assert!(e.contains("unknown field `tme`"), "{e}");
+    }
+}

@@ -1,0 +1,141 @@
+//! Schedulers: which event comes next.
+//!
+//! - [`EventHeap`]: every predicted event in a binary heap, stale ones recognised by collision
+//!   counters when they surface; O(log N) per event.
+//! - [`AllPairs`]: the reference method, a scan of every pair every step; O(N²) per event, kept
+//!   because it is simple enough to trust and so checks the others.
+//!
+//! Both order events by [`Event`]'s total order, so on the same model they carry out the same
+//! events in the same order, bit for bit.
+
+use crate::event::{Event, EventKind};
+use crate::model::{Model, Outcome};
+use std::cmp::Reverse;
+use std::collections::BinaryHeap;
+
+/// Decides which event comes next.
+pub trait Scheduler<M: Model> {
+    /// Forgets everything and predicts from the model's current state.
+    fn rebuild(&mut self, model: &M);
+    /// Removes and returns the earliest valid event if it happens no later than `horizon`.
+    fn next(&mut self, model: &M, horizon: f64) -> Option<Event>;
+    /// Learns what an executed event changed.
+    fn update(&mut self, model: &M, outcome: Outcome);
+    /// Events held (valid or stale), for memory accounting.
+    fn pending(&self) -> usize;
+    /// A short name for reports.
+    fn name(&self) -> &'static str;
+}
+
+/// A binary heap of all predicted events with lazy deletion.
+#[derive(Debug, Clone, Default)]
+pub struct EventHeap {
+    heap: BinaryHeap<Reverse<Event>>,
+    limit: usize,
+}
+
+impl EventHeap {
+    /// An empty heap.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    #[inline]
+    fn push(&mut self, e: Event) {
+        self.heap.push(Reverse(e));
+    }
+
+    /// Drops stale events when they make up most of the heap, so memory stays O(N).
+    fn compact<M: Model>(&mut self, model: &M) {
+        if self.heap.len() > self.limit {
+            self.heap.retain(|Reverse(e)| model.is_current(e));
+            self.limit = (2 * self.heap.len()).max(self.limit);
+        }
+    }
+}
+
+impl<M: Model> Scheduler<M> for EventHeap {
+    fn rebuild(&mut self, model: &M) {
+        self.heap.clear();
+        for i in 0..model.len() {
+            // Each pair is reported by both partners; keep it once, from the smaller index.
+            model.predict(i, &mut |e: Event| {
+                if e.kind != EventKind::Pair || e.i as usize == i {
+                    self.heap.push(Reverse(e));
+                }
+            });
+        }
+        self.limit = (4 * self.heap.len()).max(16 * model.len()).max(1024);
+    }
+
+    #[inline]
+    fn next(&mut self, model: &M, horizon: f64) -> Option<Event> {
+        while let Some(&Reverse(top)) = self.heap.peek() {
+            if !model.is_current(&top) {
+                self.heap.pop();
+                continue;
+            }
+            if top.time > horizon {
+                return None;
+            }
+            self.heap.pop();
+            return Some(top);
+        }
+        None
+    }
+
+    #[inline]
+    fn update(&mut self, model: &M, outcome: Outcome) {
+        match outcome {
+            Outcome::One(i) => model.predict(i, &mut |e| self.push(e)),
+            Outcome::Two(i, j) => {
+                model.predict(i, &mut |e| self.push(e));
+                // The pair (i, j) itself was just reported by i.
+                model.predict(j, &mut |e: Event| {
+                    if !(e.kind == EventKind::Pair && (e.i as usize == i || e.j as usize == i)) {
+                        self.push(e);
+                    }
+                });
+            }
+            Outcome::Regrouped(i) => model.predict_regrouped(i, &mut |e| self.push(e)),
+        }
+        self.compact(model);
+    }
+
+    fn pending(&self) -> usize {
+        self.heap.len()
+    }
+
+    fn name(&self) -> &'static str {
+        "heap"
+    }
+}
+
+/// The reference scheduler: every step, predict every pair and every boundary event from
+/// scratch and take the earliest. O(N²) per event.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct AllPairs;
+
+impl<M: Model> Scheduler<M> for AllPairs {
+    fn rebuild(&mut self, _model: &M) {}
+
+    fn next(&mut self, model: &M, horizon: f64) -> Option<Event> {
+        let mut best: Option<Event> = None;
+        model.predict_all(&mut |e: Event| {
+            if best.is_none_or(|b| e < b) {
+                best = Some(e);
+            }
+        });
+        best.filter(|e| e.time <= horizon)
+    }
+
+    fn update(&mut self, _model: &M, _outcome: Outcome) {}
+
+    fn pending(&self) -> usize {
+        0
+    }
+
+    fn name(&self) -> &'static str {
+        "all-pairs"
+    }
+}
