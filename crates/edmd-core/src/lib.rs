@@ -88,6 +88,7 @@ pub mod model;
 pub mod observe;
 pub mod particle;
 pub mod rule;
+pub mod runner;
 pub mod scene;
 pub mod scheduler;
 pub mod sim;

@@ -27,13 +27,21 @@ pub struct StopSpec {
     #[serde(skip_serializing_if = "Option::is_none")]
     pub time: Option<f64>,
     /// Stop after this many collisions.
-    #[serde(default, deserialize_with = "count", skip_serializing_if = "Option::is_none")]
+    #[serde(
+        default,
+        deserialize_with = "count",
+        skip_serializing_if = "Option::is_none"
+    )]
     pub collisions: Option<u64>,
     /// Stop when no further collision can happen.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub quiescent: Option<bool>,
     /// Safety cap on collisions (default 10⁹); a run that reaches it reports `collision_cap`.
-    #[serde(default, deserialize_with = "count", skip_serializing_if = "Option::is_none")]
+    #[serde(
+        default,
+        deserialize_with = "count",
+        skip_serializing_if = "Option::is_none"
+    )]
     pub max_collisions: Option<u64>,
 }
 
@@ -225,8 +233,13 @@ mod tests {
         let e = s.resolve(false, 0.0).unwrap_err().to_string();
         assert!(e.contains("never becomes quiescent"), "{e}");
         let s: StopSpec = from_json(r#"{"collisions": 1e6, "max_collisions": 5}"#).unwrap();
-        assert_eq!(s.resolve(false, 0.0).unwrap(), (Stop::Collisions(1_000_000), 5));
-        let e = from_json::<StopSpec>(r#"{"tme": 1}"#).unwrap_err().to_string();
+        assert_eq!(
+            s.resolve(false, 0.0).unwrap(),
+            (Stop::Collisions(1_000_000), 5)
+        );
+        let e = from_json::<StopSpec>(r#"{"tme": 1}"#)
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("unknown field `tme`"), "{e}");
     }
 }

@@ -258,7 +258,11 @@ impl<M: Model, S: Scheduler<M>, O: Observer> Simulation<M, S, O> {
     #[inline]
     pub fn step(&mut self, horizon: f64) -> Option<Event> {
         let ev = self.scheduler.next(&self.model, horizon)?;
-        debug_assert!(ev.time >= self.now, "event in the past: {ev:?} at {}", self.now);
+        debug_assert!(
+            ev.time >= self.now,
+            "event in the past: {ev:?} at {}",
+            self.now
+        );
         self.observer.advance(self.now, ev.time);
         self.now = ev.time;
         let outcome = self.model.execute(&ev, &mut self.observer);
