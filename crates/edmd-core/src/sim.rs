@@ -144,7 +144,8 @@ impl CollapseDetector {
             return None;
         }
         let span = now - self.start;
-        let stalled = span <= 64.0 * f64::EPSILON * now.abs() || span < 1e-12 * self.last_span;
+        let stalled = span <= 64.0 * f64::EPSILON * now.abs()
+            || (self.last_span.is_finite() && span < 1e-12 * self.last_span);
         self.count = 0;
         self.start = now;
         self.last_span = span;

@@ -1,0 +1,340 @@
+//! The model: beads on a line.
+
+use edmd_core::kinematics::{closing_time, line_collision};
+use edmd_core::runner::Engine;
+use edmd_core::{
+    CollisionRule, Event, Model, Observer, Outcome, PairCollision, Particle, Tally, WallCollision,
+};
+use serde_json::{json, Map, Value};
+
+/// What lies beyond one end of the line.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum End {
+    /// A hard wall at the end of the line.
+    Wall,
+    /// Nothing: a bead leaving the line flies on forever.
+    Open,
+}
+
+/// The ends of the line.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Ends {
+    /// Left end at x = 0 and right end at x = L, each a wall or open.
+    Line {
+        /// At x = 0.
+        left: End,
+        /// At x = L.
+        right: End,
+    },
+    /// A ring of circumference L: the last bead's forward neighbour is the first.
+    Periodic,
+}
+
+/// Wall numbers in events and observers.
+pub const LEFT: u32 = 0;
+/// Wall numbers in events and observers.
+pub const RIGHT: u32 = 1;
+
+/// N beads of equal mass and radius on a line of length L.
+///
+/// Beads never pass each other, so bead `i` can only meet `i − 1` and `i + 1` (and the ends):
+/// a bead has at most three pending predictions and every collision time is a division, never a
+/// quadratic. Generic over the collision rule, so an elastic chain carries no restitution code.
+#[derive(Debug, Clone)]
+pub struct Chain<R> {
+    beads: Vec<Particle<f64>>,
+    radius: f64,
+    length: f64,
+    mass: f64,
+    ends: Ends,
+    rule: R,
+}
+
+impl<R: CollisionRule> Chain<R> {
+    /// A chain from positions (increasing) and velocities, all clocks at 0. The caller (the
+    /// scene loader) has validated the input.
+    pub fn new(
+        positions: &[f64],
+        velocities: &[f64],
+        radius: f64,
+        mass: f64,
+        length: f64,
+        ends: Ends,
+        rule: R,
+    ) -> Self {
+        let beads = positions
+            .iter()
+            .zip(velocities)
+            .map(|(&x, &v)| Particle::new(x, v))
+            .collect();
+        Self {
+            beads,
+            radius,
+            length,
+            mass,
+            ends,
+            rule,
+        }
+    }
+
+    /// Sets per-bead clocks (a restart: `positions[k]` is bead k's position at `clocks[k]`).
+    pub fn with_clocks(mut self, clocks: &[f64]) -> Self {
+        for (b, &t) in self.beads.iter_mut().zip(clocks) {
+            b.t = t;
+        }
+        self
+    }
+
+    /// The beads with their clocks.
+    pub fn beads(&self) -> &[Particle<f64>] {
+        &self.beads
+    }
+
+    /// The collision rule.
+    pub fn rule(&self) -> &R {
+        &self.rule
+    }
+
+    /// Bead radius.
+    pub fn radius(&self) -> f64 {
+        self.radius
+    }
+
+    /// Line length.
+    pub fn length(&self) -> f64 {
+        self.length
+    }
+
+    /// The ends.
+    pub fn ends(&self) -> Ends {
+        self.ends
+    }
+
+    /// Positions of all beads at time `t`.
+    pub fn positions_at(&self, t: f64) -> Vec<f64> {
+        self.beads.iter().map(|b| b.position_at(t)).collect()
+    }
+
+    /// Velocities.
+    pub fn velocities(&self) -> Vec<f64> {
+        self.beads.iter().map(|b| b.v).collect()
+    }
+
+    /// The bead ahead of `i` and the shift that unwraps the ring between them, if any.
+    #[inline]
+    fn ahead(&self, i: usize) -> Option<(usize, f64)> {
+        let n = self.beads.len();
+        if i + 1 < n {
+            Some((i + 1, 0.0))
+        } else if self.ends == Ends::Periodic && n > 1 {
+            Some((0, self.length))
+        } else {
+            None
+        }
+    }
+
+    /// The contact of bead `behind` with the bead ahead of it, predicted from the later clock.
+    #[inline]
+    fn contact_ahead(&self, behind: usize) -> Option<Event> {
+        let (ahead, shift) = self.ahead(behind)?;
+        let a = &self.beads[behind];
+        let b = &self.beads[ahead];
+        let t0 = a.t.max(b.t);
+        let gap = (b.position_at(t0) + shift) - a.position_at(t0) - 2.0 * self.radius;
+        let dt = closing_time(gap, a.v - b.v)?;
+        Some(Event::pair(t0 + dt, behind, a.count, ahead, b.count))
+    }
+
+    /// The wall events of bead `i`, if it is an end bead facing a wall.
+    #[inline]
+    fn walls<F: FnMut(Event)>(&self, i: usize, sink: &mut F) {
+        let Ends::Line { left, right } = self.ends else {
+            return;
+        };
+        let b = &self.beads[i];
+        if i == 0 && left == End::Wall {
+            if let Some(dt) = closing_time(b.r - self.radius, -b.v) {
+                sink(Event::wall(b.t + dt, i, b.count, LEFT));
+            }
+        }
+        if i + 1 == self.beads.len() && right == End::Wall {
+            if let Some(dt) = closing_time(self.length - self.radius - b.r, b.v) {
+                sink(Event::wall(b.t + dt, i, b.count, RIGHT));
+            }
+        }
+    }
+
+    /// Shift that puts the first bead in [0, L) on a ring (the others follow it unwrapped).
+    fn ring_shift(&self, t: f64) -> f64 {
+        match (self.ends, self.beads.first()) {
+            (Ends::Periodic, Some(b)) => (b.position_at(t) / self.length).floor() * self.length,
+            _ => 0.0,
+        }
+    }
+}
+
+impl<R: CollisionRule> Model for Chain<R> {
+    #[inline]
+    fn len(&self) -> usize {
+        self.beads.len()
+    }
+
+    #[inline]
+    fn counter(&self, i: usize) -> u32 {
+        self.beads[i].count
+    }
+
+    #[inline]
+    fn predict<F: FnMut(Event)>(&self, i: usize, sink: &mut F) {
+        let n = self.beads.len();
+        if let Some(e) = self.contact_ahead(i) {
+            sink(e);
+        }
+        let behind = if i > 0 {
+            Some(i - 1)
+        } else if self.ends == Ends::Periodic && n >= 2 {
+            Some(n - 1)
+        } else {
+            None
+        };
+        if let Some(e) = behind.and_then(|k| self.contact_ahead(k)) {
+            sink(e);
+        }
+        self.walls(i, sink);
+    }
+
+    /// In one dimension order never changes, so the only pairs that can ever touch are
+    /// neighbours: the full scan recomputes every neighbour contact and every wall event from
+    /// scratch each step (O(N) per event). Non-neighbours are not scanned; their contact
+    /// times are never earlier than a neighbour's and would only add fictitious ties when
+    /// several beads meet at one point.
+    fn predict_all<F: FnMut(Event)>(&self, sink: &mut F) {
+        for i in 0..self.beads.len() {
+            if let Some(e) = self.contact_ahead(i) {
+                sink(e);
+            }
+            self.walls(i, sink);
+        }
+    }
+
+    fn execute<O: Observer>(&mut self, e: &Event, obs: &mut O) -> Outcome {
+        let t = e.time;
+        let i = e.i as usize;
+        if e.kind == edmd_core::EventKind::Wall {
+            let b = &mut self.beads[i];
+            b.advance(t);
+            b.count = b.count.wrapping_add(1);
+            let approach = b.v.abs();
+            let ew = self.rule.wall(t, i, approach);
+            let v_new = -ew * b.v;
+            let dp = self.mass * (v_new - b.v);
+            b.v = v_new;
+            let contact = if e.j == LEFT {
+                self.radius
+            } else {
+                self.length - self.radius
+            };
+            obs.wall(&WallCollision {
+                time: t,
+                i,
+                wall: e.j,
+                virial: contact * dp,
+                impulse: dp.abs(),
+                energy_change: -0.5 * (1.0 - ew * ew) * self.mass * approach * approach,
+            });
+            return Outcome::One(i);
+        }
+        let j = e.j as usize;
+        for k in [i, j] {
+            let b = &mut self.beads[k];
+            b.advance(t);
+            b.count = b.count.wrapping_add(1);
+        }
+        let (vi, vj) = (self.beads[i].v, self.beads[j].v);
+        let approach = (vi - vj).abs();
+        let en = self.rule.pair(t, i, j, approach);
+        let (vi_new, vj_new) = line_collision(vi, vj, en);
+        self.beads[i].v = vi_new;
+        self.beads[j].v = vj_new;
+        let impulse = self.mass * (vi_new - vi).abs();
+        obs.pair(&PairCollision {
+            time: t,
+            i,
+            j,
+            virial: 2.0 * self.radius * impulse,
+            impulse,
+            energy_change: -0.25 * (1.0 - en * en) * self.mass * approach * approach,
+        });
+        Outcome::Two(i, j)
+    }
+
+    fn synchronise(&mut self, t: f64) {
+        for b in &mut self.beads {
+            b.advance(t);
+        }
+    }
+
+    fn rebase(&mut self, shift: f64) {
+        let wrap = self.ring_shift(shift);
+        for b in &mut self.beads {
+            b.t -= shift;
+            b.r -= wrap;
+        }
+        self.rule.rebase(shift);
+    }
+
+    fn kinetic_energy(&self) -> f64 {
+        0.5 * self.mass * self.beads.iter().map(|b| b.v * b.v).sum::<f64>()
+    }
+}
+
+impl<R: CollisionRule> Engine for Chain<R> {
+    const DIM: usize = 1;
+
+    fn wall_names(&self) -> &'static [&'static str] {
+        &["left", "right"]
+    }
+
+    fn positions_json(&self, t: f64) -> Value {
+        let shift = self.ring_shift(t);
+        json!(self
+            .beads
+            .iter()
+            .map(|b| b.position_at(t) - shift)
+            .collect::<Vec<_>>())
+    }
+
+    fn velocities_json(&self) -> Value {
+        json!(self.velocities())
+    }
+
+    /// Packing fraction Nσ/L; the pressure (a force, in one dimension) from the wall impulses
+    /// when both ends are walls, from the collisional virial on a ring.
+    fn observables(&self, tally: &Tally, out: &mut Map<String, Value>) {
+        let n = self.beads.len() as f64;
+        let sigma = 2.0 * self.radius;
+        out.insert("packing_fraction".into(), json!(n * sigma / self.length));
+        let t = tally.elapsed.value();
+        if t <= 0.0 {
+            return;
+        }
+        match self.ends {
+            Ends::Periodic => {
+                let p = (2.0 * tally.mean_kinetic() + tally.pair_virial.value() / t) / self.length;
+                out.insert("pressure".into(), json!(p));
+            }
+            Ends::Line { left, right } => {
+                let force = |w: usize| tally.wall_impulse[w].value() / t;
+                if left == End::Wall {
+                    out.insert("pressure_left".into(), json!(force(0)));
+                }
+                if right == End::Wall {
+                    out.insert("pressure_right".into(), json!(force(1)));
+                }
+                if left == End::Wall && right == End::Wall {
+                    out.insert("pressure".into(), json!(0.5 * (force(0) + force(1))));
+                }
+            }
+        }
+    }
+}

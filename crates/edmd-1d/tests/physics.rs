@@ -1,0 +1,213 @@
+//! Physics of the 1D engine against exact results.
+
+use edmd_1d::{Chain, End, Ends, Scene};
+use edmd_core::{
+    AllPairs, Constant, Elastic, EventHeap, EventRecord, Model, Restitution, Scheduler, Simulation,
+    Stop,
+};
+
+const OPEN: Ends = Ends::Line {
+    left: End::Open,
+    right: End::Open,
+};
+const WALLS: Ends = Ends::Line {
+    left: End::Wall,
+    right: End::Wall,
+};
+
+fn constant(e: f64, ew: f64) -> Constant {
+    Constant {
+        pair: Restitution::new("e", e).unwrap(),
+        wall: Restitution::new("e_w", ew).unwrap(),
+    }
+}
+
+#[test]
+fn two_beads_meet_at_the_hand_derived_time_with_restitution_half() {
+    // Centres 0 and 3, radius 0.5: surface gap 2 closing at 2, contact at t = 1.
+    let chain = Chain::new(
+        &[0.0, 3.0],
+        &[1.0, -1.0],
+        0.5,
+        1.0,
+        10.0,
+        OPEN,
+        constant(0.5, 1.0),
+    );
+    let mut sim = Simulation::new(chain, EventHeap::new(), EventRecord::default(), 0.0);
+    assert_eq!(sim.run(Stop::Quiescent), edmd_core::Status::Completed);
+    assert_eq!(sim.observer.events, vec![(1.0, true, 0, 1)]);
+    // v_i' = ((1-e) v_i + (1+e) v_j)/2 = -0.5, v_j' = +0.5: energy 1 -> 1/4.
+    assert_eq!(sim.model.velocities(), vec![-0.5, 0.5]);
+    assert_eq!(sim.model.positions_at(1.0), vec![1.0, 2.0]);
+    assert_eq!(sim.model.kinetic_energy(), 0.25);
+}
+
+#[test]
+fn bead_reflects_from_a_wall_with_wall_restitution() {
+    // Contact when the centre reaches the radius: (2 - 0.5)/3 = 0.5; then v = +1.5.
+    let chain = Chain::new(&[2.0], &[-3.0], 0.5, 1.0, 10.0, WALLS, constant(1.0, 0.5));
+    let mut sim = Simulation::new(chain, EventHeap::new(), EventRecord::default(), 0.0);
+    sim.run(Stop::Time(1.0));
+    assert_eq!(sim.observer.events, vec![(0.5, false, 0, 0)]);
+    assert_eq!(sim.model.velocities(), vec![1.5]);
+    assert_eq!(sim.model.positions_at(sim.now()), vec![1.25]);
+    assert_eq!(sim.time(), 1.0);
+}
+
+#[test]
+fn an_overtaken_prediction_is_recognised_as_stale() {
+    // Bead 1 (v = 1) is predicted to hit bead 2 (at rest, 9 away) at t = 9, but bead 0 (v = 10)
+    // catches it first at t = 1/9 and the exchange makes bead 1 hit bead 2 at t = 1. The t = 9
+    // event is still in the heap; only the counters can tell it is stale.
+    let chain = Chain::new(
+        &[0.0, 1.0, 10.0],
+        &[10.0, 1.0, 0.0],
+        0.0,
+        1.0,
+        20.0,
+        OPEN,
+        Elastic,
+    );
+    let mut sim = Simulation::new(chain, EventHeap::new(), EventRecord::default(), 0.0);
+    assert!(Scheduler::<Chain<Elastic>>::pending(&sim.scheduler) >= 2);
+    sim.run(Stop::Time(20.0));
+    let t1 = 1.0 / 9.0;
+    let x1 = 1.0 + t1; // bead 1 at the first contact, then moving at 10
+    let t2 = t1 + (10.0 - x1) / 10.0;
+    // Bead 0 (now at 1) then reaches bead 1, at rest at x = 10 since t2, at t = 9: the pair
+    // (1, 2) predicted for t = 9 must not happen, (0, 1) does.
+    let t3 = t1 + (10.0 - 10.0 * t1) / 1.0;
+    assert_eq!(
+        sim.observer.events,
+        vec![(t1, true, 0, 1), (t2, true, 1, 2), (t3, true, 0, 1)]
+    );
+    assert_eq!(sim.model.velocities(), vec![0.0, 1.0, 10.0]);
+}
+
+fn scene(text: &str) -> edmd_1d::scene::Prepared {
+    Scene::parse(text).unwrap().prepare().unwrap()
+}
+
+fn sorted(mut v: Vec<f64>) -> Vec<f64> {
+    v.sort_by(f64::total_cmp);
+    v
+}
+
+#[test]
+fn elastic_chain_in_a_box_keeps_its_speed_multiset_and_energy_over_a_million_collisions() {
+    let p = scene(
+        r#"{"dimension": 1, "box": {"length": 20.0}, "radius": 0.1,
+            "generate": {"count": 50, "positions": "random", "velocities": {"maxwell": {"temperature": 1.0}}},
+            "seed": 11, "stop": {"collisions": 1000000}}"#,
+    );
+    let chain = p.chain(Elastic);
+    let speeds0 = sorted(chain.velocities().iter().map(|v| v.abs()).collect());
+    let e0 = chain.kinetic_energy();
+    let mut sim = Simulation::new(chain, EventHeap::new(), (), 0.0);
+    sim.run(p.stop());
+    assert_eq!(sim.counts().collisions(), 1_000_000);
+    let speeds1 = sorted(sim.model.velocities().iter().map(|v| v.abs()).collect());
+    assert_eq!(
+        speeds0, speeds1,
+        "speed multiset must be invariant to the last bit"
+    );
+    let e1 = sim.model.kinetic_energy();
+    assert!(((e1 - e0) / e0).abs() < 1e-12, "energy {e0} -> {e1}");
+}
+
+#[test]
+fn elastic_ring_conserves_momentum_and_the_velocity_multiset() {
+    let p = scene(
+        r#"{"dimension": 1, "box": {"length": 30.0, "periodic": true}, "radius": 0.2,
+            "generate": {"count": 40, "positions": "random", "velocities": {"maxwell": {"temperature": 2.0, "zero_momentum": false}}},
+            "seed": 5, "stop": {"collisions": 200000}}"#,
+    );
+    let chain = p.chain(Elastic);
+    let v0 = chain.velocities();
+    let p0: f64 = v0.iter().sum();
+    let scale: f64 = v0.iter().map(|v| v.abs()).sum();
+    let mut sim = Simulation::new(chain, EventHeap::new(), (), 0.0);
+    sim.run(p.stop());
+    let v1 = sim.model.velocities();
+    assert_eq!(sorted(v0), sorted(v1.clone()));
+    let p1: f64 = v1.iter().sum();
+    assert!((p1 - p0).abs() <= 1e-12 * scale, "momentum {p0} -> {p1}");
+    // The ring never lets beads pass: order is preserved in unwrapped coordinates.
+    let x = sim.model.positions_at(sim.now());
+    assert!(x.windows(2).all(|w| w[1] - w[0] >= 0.4 - 1e-9));
+    assert!(x[x.len() - 1] - x[0] <= 30.0 - 0.4 + 1e-9);
+}
+
+fn sequence<S: Scheduler<Chain<Constant>>>(
+    p: &edmd_1d::scene::Prepared,
+    s: S,
+    e: f64,
+) -> Vec<(f64, bool, usize, usize)> {
+    let mut sim = Simulation::new(p.chain(constant(e, e)), s, EventRecord::default(), 0.0);
+    sim.run(Stop::Collisions(3000));
+    sim.observer.events
+}
+
+#[test]
+fn priority_queue_and_all_pairs_scan_give_identical_event_sequences() {
+    for (seed, ends, e) in [
+        (1, r#""left": "wall", "right": "wall""#, 1.0),
+        (2, r#""left": "wall", "right": "open""#, 0.95),
+        (3, r#""periodic": true"#, 1.0),
+        (4, r#""periodic": true"#, 0.97),
+        (5, r#""left": "open", "right": "wall""#, 1.0),
+    ] {
+        let p = scene(&format!(
+            r#"{{"dimension": 1, "box": {{"length": 25.0, {ends}}}, "radius": 0.15,
+                "generate": {{"count": 30, "positions": "random", "velocities": {{"maxwell": {{"temperature": 1.0}}}}}},
+                "seed": {seed}, "stop": {{"collisions": 3000}}}}"#
+        ));
+        let a = sequence(&p, EventHeap::new(), e);
+        let b = sequence(&p, AllPairs, e);
+        assert!(a.len() > 100, "seed {seed}: only {} events", a.len());
+        assert_eq!(a, b, "seed {seed}");
+    }
+}
+
+#[test]
+fn beads_starting_in_contact_resolve_in_the_documented_order() {
+    // Newton's cradle: three touching point beads, the first moving. Simultaneous contacts are
+    // carried out by (time, i, kind, j): (0,1) then (1,2), and the velocity passes through.
+    let chain = Chain::new(
+        &[1.0, 1.0, 1.0],
+        &[1.0, 0.0, 0.0],
+        0.0,
+        1.0,
+        5.0,
+        OPEN,
+        Elastic,
+    );
+    let mut sim = Simulation::new(chain, EventHeap::new(), EventRecord::default(), 0.0);
+    sim.run(Stop::Quiescent);
+    assert_eq!(
+        sim.observer.events,
+        vec![(0.0, true, 0, 1), (0.0, true, 1, 2)]
+    );
+    assert_eq!(sim.model.velocities(), vec![0.0, 0.0, 1.0]);
+}
+
+#[test]
+fn time_origin_moves_without_changing_physics_invariants() {
+    // Rebasing every 1000 events: the speed multiset still holds exactly and time adds up.
+    let p = scene(
+        r#"{"dimension": 1, "box": {"length": 10.0}, "radius": 0.05,
+            "generate": {"count": 10, "positions": "random", "velocities": {"maxwell": {"temperature": 1.0}}},
+            "seed": 3, "stop": {"time": 5000.0}}"#,
+    );
+    let chain = p.chain(Elastic);
+    let s0 = sorted(chain.velocities().iter().map(|v| v.abs()).collect());
+    let mut sim = Simulation::new(chain, EventHeap::new(), (), 0.0).with_rebase_every(1000);
+    sim.run(Stop::Time(5000.0));
+    assert_eq!(sim.time(), 5000.0);
+    assert!(sim.now() < 5000.0, "origin moved");
+    assert_eq!(
+        s0,
+        sorted(sim.model.velocities().iter().map(|v| v.abs()).collect())
+    );
+}

@@ -1,0 +1,183 @@
+//! Every kind of bad input, through the binary: one clear line naming the problem, exit code 2,
+//! never a panic.
+
+use std::process::Command;
+
+fn run_scene(text: &str) -> (i32, String) {
+    let dir = std::env::temp_dir().join(format!("edmd-bad-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let name = format!("{:016x}.json", fxhash(text));
+    let path = dir.join(name);
+    std::fs::write(&path, text).unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_edmd"))
+        .arg("run")
+        .arg(&path)
+        .output()
+        .unwrap();
+    let _ = std::fs::remove_file(&path);
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+fn fxhash(s: &str) -> u64 {
+    s.bytes().fold(0xcbf29ce484222325u64, |h, b| {
+        (h ^ b as u64).wrapping_mul(0x100000001b3)
+    })
+}
+
+/// A valid two-bead scene with one key replaced or added.
+fn with(key: &str, value: &str) -> String {
+    let mut v: serde_json::Value = serde_json::from_str(
+        r#"{"dimension": 1, "box": {"length": 10.0, "left": "wall", "right": "open"},
+            "radius": 0.5, "restitution": 0.9, "positions": [1.0, 3.0], "velocities": [-1.0, -1.0],
+            "stop": {"quiescent": true}}"#,
+    )
+    .unwrap();
+    let parsed: serde_json::Value = serde_json::from_str(value).unwrap();
+    v[key] = parsed;
+    v.to_string()
+}
+
+fn assert_rejected(text: &str, words: &[&str]) {
+    let (code, err) = run_scene(text);
+    assert_eq!(code, 2, "exit code for {text}: stderr {err}");
+    assert_eq!(err.lines().count(), 1, "one line expected, got: {err}");
+    assert!(!err.contains("panicked"), "{err}");
+    for w in words {
+        assert!(err.contains(w), "`{w}` missing from: {err}");
+    }
+}
+
+#[test]
+fn the_valid_base_scene_runs() {
+    let (code, err) = run_scene(&with("seed", "1"));
+    assert_eq!(code, 0, "{err}");
+}
+
+#[test]
+fn overlapping_beads_are_named() {
+    assert_rejected(
+        &with("positions", "[1.0, 1.5]"),
+        &["particles 0 and 1 overlap"],
+    );
+}
+
+#[test]
+fn out_of_order_beads_are_named() {
+    assert_rejected(
+        &with("positions", "[3.0, 1.0]"),
+        &["bead 1", "must increase"],
+    );
+}
+
+#[test]
+fn a_bead_outside_the_box_is_named() {
+    assert_rejected(
+        &with("positions", "[1.0, 9.8]"),
+        &["particle 1", "outside the box"],
+    );
+    assert_rejected(
+        &with("positions", "[-2.0, 3.0]"),
+        &["particle 0", "outside the box"],
+    );
+}
+
+#[test]
+fn negative_radius_is_rejected() {
+    assert_rejected(&with("radius", "-0.1"), &["radius", ">= 0"]);
+}
+
+#[test]
+fn restitution_outside_the_unit_interval_is_rejected() {
+    assert_rejected(&with("restitution", "1.2"), &["`restitution`", "[0, 1]"]);
+    assert_rejected(
+        &with("wall_restitution", "-0.5"),
+        &["`wall_restitution`", "[0, 1]"],
+    );
+}
+
+#[test]
+fn non_finite_numbers_are_rejected() {
+    let text = with("velocities", "[-1.0, -1.0]").replace("-1.0,", "-1e999,");
+    assert_rejected(&text, &["number out of range"]);
+    let text = with("velocities", "[-1.0, -1.0]").replace("-1.0,", "NaN,");
+    assert_rejected(&text, &["scene file"]);
+}
+
+#[test]
+fn array_lengths_that_disagree_are_rejected() {
+    assert_rejected(
+        &with("velocities", "[1.0]"),
+        &["velocities", "1 entries", "2 positions"],
+    );
+}
+
+#[test]
+fn an_empty_system_is_rejected() {
+    let text = with("positions", "[]").replace(r#""velocities":[-1.0,-1.0]"#, r#""velocities":[]"#);
+    assert_rejected(&text, &["empty"]);
+}
+
+#[test]
+fn a_zero_or_negative_box_is_rejected() {
+    assert_rejected(&with("box", r#"{"length": 0.0}"#), &["box.length", "> 0"]);
+    assert_rejected(&with("box", r#"{"length": -3.0}"#), &["box.length"]);
+}
+
+#[test]
+fn unknown_keys_are_rejected_by_name() {
+    assert_rejected(
+        &with("restitutoin", "0.5"),
+        &["unknown field `restitutoin`"],
+    );
+    assert_rejected(
+        &with("box", r#"{"length": 10.0, "lefft": "wall"}"#),
+        &["unknown field `lefft`"],
+    );
+}
+
+#[test]
+fn malformed_json_is_rejected() {
+    assert_rejected(r#"{"dimension": 1, "box": "#, &["scene file"]);
+}
+
+#[test]
+fn quiescent_stop_in_a_closed_box_is_rejected() {
+    assert_rejected(
+        &with(
+            "box",
+            r#"{"length": 10.0, "left": "wall", "right": "wall"}"#,
+        ),
+        &["stop.quiescent", "never becomes quiescent"],
+    );
+    assert_rejected(
+        &with("box", r#"{"length": 10.0, "periodic": true}"#),
+        &["never becomes quiescent"],
+    );
+}
+
+#[test]
+fn stop_must_name_exactly_one_condition() {
+    assert_rejected(
+        &with("stop", r#"{"time": 1.0, "collisions": 5}"#),
+        &["exactly one"],
+    );
+    assert_rejected(&with("stop", r#"{"collisions": 2.5}"#), &["whole number"]);
+}
+
+#[test]
+fn a_missing_scene_file_is_reported() {
+    let out = Command::new(env!("CARGO_BIN_EXE_edmd"))
+        .args(["run", "/nonexistent/scene.json"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("cannot read the scene"));
+}
+
+#[test]
+fn unknown_dimension_is_rejected() {
+    assert_rejected(&with("dimension", "4"), &["dimension", "1 or 2"]);
+}
