@@ -1,1 +1,58 @@
-fn main() {}
+//! `cargo xtask`: the project's long-running jobs.
+//!
+//! - `cargo xtask validate [--quick]`: every physics validation case against exact results and
+//!   the literature, with errors next to run times; writes `target/validate/report.json` and
+//!   `docs/validation.md` with figures under `docs/figures/`.
+//! - `cargo xtask study restitution [--quick]`: the effective-restitution study of a chain
+//!   hitting a wall (`docs/restitution.md`).
+
+mod plot;
+mod study;
+mod validate;
+
+use std::process::ExitCode;
+
+const USAGE: &str = "usage: cargo xtask validate [--quick]
+       cargo xtask study restitution [--quick]";
+
+fn main() -> ExitCode {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let quick = args.iter().any(|a| a == "--quick");
+    let words: Vec<&str> = args
+        .iter()
+        .map(String::as_str)
+        .filter(|a| !a.starts_with("--"))
+        .collect();
+    let result = match words.as_slice() {
+        ["validate"] => validate::run(quick),
+        ["study", "restitution"] => study::restitution(quick),
+        _ => {
+            eprintln!("{USAGE}");
+            return ExitCode::from(2);
+        }
+    };
+    match result {
+        Ok(true) => ExitCode::SUCCESS,
+        Ok(false) => ExitCode::FAILURE,
+        Err(e) => {
+            eprintln!("xtask: error: {e}");
+            ExitCode::from(2)
+        }
+    }
+}
+
+/// The repository root (xtask lives one level below it).
+pub fn root() -> std::path::PathBuf {
+    std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .map(std::path::Path::to_path_buf)
+        .unwrap_or_else(|| std::path::PathBuf::from("."))
+}
+
+/// Writes a text file atomically, creating its folder.
+pub fn write(path: &std::path::Path, text: &str) -> Result<(), String> {
+    if let Some(dir) = path.parent() {
+        std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+    }
+    edmd_core::io::write_atomic(path, text.as_bytes()).map_err(|e| e.to_string())
+}
