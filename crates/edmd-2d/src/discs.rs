@@ -1,0 +1,596 @@
+//! The hard-disc model: free flight, pair and wall collisions, periodic wraps and cell
+//! crossings, implementing [`edmd_core::Model`] and [`edmd_core::runner::Engine`].
+//!
+//! ## Events
+//! - `Pair` (i < j): discs touch; predicted from the later of the two clocks, always in the
+//!   canonical order `i < j`, so the same pair gives the same bits whoever asks.
+//! - `Wall` (j = wall number, see [`WALL_NAMES`]): a centre reaches R or L − R.
+//! - `Crossing` with j < 4: a cell face (j = 2a for the lower face of axis a, 2a + 1 for the
+//!   upper). Only the cell membership changes; the trajectory does not, so the collision counter
+//!   stays and the event is validated by the disc's crossing serial, kept in `count_j`.
+//! - `Crossing` with j = 4 + face: a periodic wrap. The centre reaches the box edge (0 or L,
+//!   exactly, not `ncells · side`) and is moved to the other edge: the stored state changes, so
+//!   the counter is incremented and every event of the disc is predicted anew. Wraps keep every
+//!   centre in [0, L], which is what lets the all-pairs scan try only the images −L, 0, +L.
+
+use crate::geometry::{Boundary, Domain, Vec2, WALL_NAMES};
+use crate::grid::{AxisMode, Grid, Link, NONE};
+use crate::system::System;
+use edmd_core::kinematics::{contact_time, normal_kick};
+use edmd_core::runner::Engine;
+use edmd_core::{
+    CollisionRule, Event, EventKind, Model, Observer, Outcome, PairCollision, Particle, Result,
+    Tally, WallCollision,
+};
+use serde_json::{json, Map, Value};
+
+/// A disc: position at its own clock, velocity, clock and collision counter.
+pub type Disc = Particle<Vec2>;
+
+/// First crossing code of a periodic wrap (`WRAP + face`).
+const WRAP: u32 = 4;
+
+/// Hard discs of one radius and mass in a box, with collision rule `R` (a type, so an elastic
+/// scene pays nothing for inelasticity).
+#[derive(Debug, Clone)]
+pub struct Discs<R> {
+    discs: Vec<Disc>,
+    links: Vec<Link>,
+    grid: Grid,
+    domain: Domain,
+    radius: f64,
+    sigma: f64,
+    mass: f64,
+    /// Per axis: lowest and highest centre coordinate between walls (R, L − R).
+    range: [(f64, f64); 2],
+    rule: R,
+}
+
+impl<R: CollisionRule> Discs<R> {
+    /// Builds the model from a checked system ([`System::check`] is called here), with every
+    /// clock at 0. Periodic coordinates are wrapped into [0, L).
+    pub fn new(system: &System, rule: R) -> Result<Self> {
+        system.check()?;
+        let domain = system.domain;
+        let radius = system.radius;
+        let sigma = 2.0 * radius;
+        let n = system.positions.len();
+        let mut grid = Grid::new(&domain, sigma, 4 * n + 16);
+        let discs: Vec<Disc> = system
+            .positions
+            .iter()
+            .zip(&system.velocities)
+            .map(|(r, v)| Particle::new(domain.wrap(*r), *v))
+            .collect();
+        let mut links = vec![
+            Link {
+                cell: 0,
+                prev: NONE,
+                next: NONE,
+                serial: 0,
+                face: 0,
+            };
+            n
+        ];
+        // Insert in reverse so that each cell lists its discs in increasing index order.
+        for i in (0..n).rev() {
+            let r = discs[i].r;
+            let c = grid.join([grid.axes[0].cell_of(r.x), grid.axes[1].cell_of(r.y)]);
+            grid.insert(&mut links, i as u32, c);
+        }
+        let range = [0, 1].map(|a| domain.centre_range(a, radius));
+        Ok(Self {
+            discs,
+            links,
+            grid,
+            domain,
+            radius,
+            sigma,
+            mass: system.mass,
+            range,
+            rule,
+        })
+    }
+
+    /// The discs (positions at their own clocks).
+    pub fn discs(&self) -> &[Disc] {
+        &self.discs
+    }
+
+    /// The box.
+    pub fn domain(&self) -> &Domain {
+        &self.domain
+    }
+
+    /// Disc radius.
+    pub fn radius(&self) -> f64 {
+        self.radius
+    }
+
+    /// Disc mass.
+    pub fn mass(&self) -> f64 {
+        self.mass
+    }
+
+    /// The collision rule.
+    pub fn rule(&self) -> &R {
+        &self.rule
+    }
+
+    /// Position of disc `i` at time `t` (current origin).
+    #[inline]
+    pub fn position(&self, i: usize, t: f64) -> Vec2 {
+        self.discs[i].position_at(t)
+    }
+
+    /// Area fraction φ = N π R² / (Lx Ly).
+    pub fn area_fraction(&self) -> f64 {
+        self.discs.len() as f64 * std::f64::consts::PI * self.radius * self.radius
+            / self.domain.area()
+    }
+
+    /// Number of cells along x and y.
+    pub fn cells(&self) -> [u32; 2] {
+        [self.grid.axes[0].n, self.grid.axes[1].n]
+    }
+
+    /// Bytes the model holds on the heap (discs, cell links, cell heads), for memory accounting.
+    pub fn memory_bytes(&self) -> usize {
+        self.discs.capacity() * std::mem::size_of::<Disc>()
+            + self.links.capacity() * std::mem::size_of::<Link>()
+            + self.grid.head.capacity() * std::mem::size_of::<u32>()
+    }
+
+    /// Bytes per disc of the per-disc data (disc state plus cell link).
+    pub const BYTES_PER_DISC: usize = std::mem::size_of::<Disc>() + std::mem::size_of::<Link>();
+
+    /// The displacement from disc `i` to disc `j` at time `t`, nearest image.
+    pub fn separation(&self, i: usize, j: usize, t: f64) -> Vec2 {
+        self.domain
+            .minimum_image(self.position(j, t) - self.position(i, t))
+    }
+
+    /// The earliest contact time of `lo < hi` over the image shifts `xs` × `ys` (each tried in
+    /// the order given; ties keep the first).
+    #[inline]
+    fn pair_time(&self, lo: usize, hi: usize, xs: &[f64], ys: &[f64]) -> Option<f64> {
+        let (a, b) = (&self.discs[lo], &self.discs[hi]);
+        let t0 = a.t.max(b.t);
+        let d0 = b.position_at(t0) - a.position_at(t0);
+        let u = b.v - a.v;
+        let mut best: Option<f64> = None;
+        for &sy in ys {
+            for &sx in xs {
+                let d = d0 + Vec2::new(sx, sy);
+                if let Some(dt) = contact_time(d, u, self.sigma) {
+                    let t = t0 + dt;
+                    if best.is_none_or(|b| t < b) {
+                        best = Some(t);
+                    }
+                }
+            }
+        }
+        best
+    }
+
+    /// The pair event of `i` and `j` in the cell list: the images come from the cells (axes in
+    /// [`AxisMode::Images`] try all three).
+    #[inline]
+    fn cell_pair(&self, i: usize, j: usize) -> Option<Event> {
+        let (lo, hi) = if i < j { (i, j) } else { (j, i) };
+        let clo = self.grid.split(self.links[lo].cell);
+        let chi = self.grid.split(self.links[hi].cell);
+        let mut shifts = [[0.0; 3]; 2];
+        let mut lens = [1usize; 2];
+        for a in 0..2 {
+            let ax = &self.grid.axes[a];
+            match ax.mode {
+                AxisMode::Walls => {}
+                AxisMode::Cells => shifts[a][0] = ax.shift(clo[a], chi[a]),
+                AxisMode::Images => {
+                    shifts[a] = [-ax.len, 0.0, ax.len];
+                    lens[a] = 3;
+                }
+            }
+        }
+        let t = self.pair_time(lo, hi, &shifts[0][..lens[0]], &shifts[1][..lens[1]])?;
+        let (a, b) = (&self.discs[lo], &self.discs[hi]);
+        Some(Event::pair(t, lo, a.count, hi, b.count))
+    }
+
+    /// The pair event of `lo < hi` without cells: every image −L, 0, +L on periodic axes.
+    fn scan_pair(&self, lo: usize, hi: usize) -> Option<Event> {
+        let images = |a: usize| -> ([f64; 3], usize) {
+            if self.domain.is_periodic(a) {
+                let l = self.domain.size[a];
+                ([-l, 0.0, l], 3)
+            } else {
+                ([0.0; 3], 1)
+            }
+        };
+        let (xs, nx) = images(0);
+        let (ys, ny) = images(1);
+        let t = self.pair_time(lo, hi, &xs[..nx], &ys[..ny])?;
+        let (a, b) = (&self.discs[lo], &self.discs[hi]);
+        Some(Event::pair(t, lo, a.count, hi, b.count))
+    }
+
+    /// The earliest wall contact of disc `i` (ties: the lower wall number).
+    #[inline]
+    fn wall_event(&self, i: usize) -> Option<Event> {
+        let d = &self.discs[i];
+        let mut best: Option<(f64, u32)> = None;
+        for a in 0..2 {
+            if self.domain.boundary[a] != Boundary::Walls {
+                continue;
+            }
+            let (v, x) = (d.v[a], d.r[a]);
+            let (lo, hi) = self.range[a];
+            let (dt, wall) = if v > 0.0 {
+                ((hi - x) / v, 2 * a as u32 + 1)
+            } else if v < 0.0 {
+                ((lo - x) / v, 2 * a as u32)
+            } else {
+                continue;
+            };
+            let t = d.t + dt.max(0.0);
+            if best.is_none_or(|(b, _)| t < b) {
+                best = Some((t, wall));
+            }
+        }
+        best.map(|(t, w)| Event::wall(t, i, d.count, w))
+    }
+
+    /// The earliest periodic wrap of disc `i`: its centre reaching 0 or L exactly.
+    #[inline]
+    fn wrap_event(&self, i: usize) -> Option<Event> {
+        let d = &self.discs[i];
+        let mut best: Option<(f64, u32)> = None;
+        for a in 0..2 {
+            if self.domain.boundary[a] != Boundary::Periodic {
+                continue;
+            }
+            let (v, x) = (d.v[a], d.r[a]);
+            let (dt, face) = if v > 0.0 {
+                ((self.domain.size[a] - x) / v, 2 * a as u32 + 1)
+            } else if v < 0.0 {
+                (-x / v, 2 * a as u32)
+            } else {
+                continue;
+            };
+            let t = d.t + dt.max(0.0);
+            if best.is_none_or(|(b, _)| t < b) {
+                best = Some((t, WRAP + face));
+            }
+        }
+        best.map(|(t, code)| self.crossing(t, i, code))
+    }
+
+    /// The next crossing of an inner cell face by disc `i`.
+    #[inline]
+    fn cell_crossing_event(&self, i: usize) -> Option<Event> {
+        let d = &self.discs[i];
+        let c = self.grid.split(self.links[i].cell);
+        let mut best: Option<(f64, u32)> = None;
+        for (a, ax) in self.grid.axes.iter().enumerate() {
+            if ax.n < 2 {
+                continue;
+            }
+            let v = d.v[a];
+            let (face_at, code) = if v > 0.0 && c[a] + 1 < ax.n {
+                (f64::from(c[a] + 1) * ax.side, 2 * a as u32 + 1)
+            } else if v < 0.0 && c[a] > 0 {
+                (f64::from(c[a]) * ax.side, 2 * a as u32)
+            } else {
+                continue;
+            };
+            let t = d.t + ((face_at - d.r[a]) / v).max(0.0);
+            if best.is_none_or(|(b, _)| t < b) {
+                best = Some((t, code));
+            }
+        }
+        best.map(|(t, code)| self.crossing(t, i, code))
+    }
+
+    /// A crossing event stamped with the disc's counter and crossing serial.
+    #[inline]
+    fn crossing(&self, t: f64, i: usize, code: u32) -> Event {
+        let mut e = Event::crossing(t, i, self.discs[i].count, code);
+        e.count_j = self.links[i].serial;
+        e
+    }
+
+    /// Reports the pairs of disc `i` with every disc in the cells `xs` × `ys`.
+    #[inline]
+    fn pairs_in<F: FnMut(Event)>(&self, i: usize, xs: &[u32], ys: &[u32], sink: &mut F) {
+        for &cy in ys {
+            for &cx in xs {
+                let mut j = self.grid.head[self.grid.join([cx, cy]) as usize];
+                while j != NONE {
+                    let ju = j as usize;
+                    if ju != i {
+                        if let Some(e) = self.cell_pair(i, ju) {
+                            sink(e);
+                        }
+                    }
+                    j = self.links[ju].next;
+                }
+            }
+        }
+    }
+
+    /// Moves disc `i` into cell `c`.
+    #[inline]
+    fn relink(&mut self, i: usize, c: [u32; 2]) {
+        let cell = self.grid.join(c);
+        if cell != self.links[i].cell {
+            self.grid.remove(&mut self.links, i as u32);
+            self.grid.insert(&mut self.links, i as u32, cell);
+        }
+    }
+
+    fn execute_pair<O: Observer>(&mut self, t: f64, i: usize, j: usize, obs: &mut O) {
+        self.discs[i].advance(t);
+        self.discs[j].advance(t);
+        let d = self
+            .domain
+            .minimum_image(self.discs[j].r - self.discs[i].r);
+        let u = self.discs[j].v - self.discs[i].v;
+        let b = d.dot(&u);
+        let (mut virial, mut impulse, mut energy_change) = (0.0, 0.0, 0.0);
+        // b ≥ 0 only for a grazing contact that round-off left receding: nothing to resolve
+        // (a kick would pull the discs together).
+        if b < 0.0 {
+            let d2 = d.norm_squared();
+            let approach = -b / d2.sqrt();
+            let e = self.rule.pair(t, i, j, approach);
+            let kick = normal_kick(d, u, e);
+            self.discs[i].v += kick;
+            self.discs[j].v = self.discs[j].v - kick;
+            // r_ij = −d, Δp_i = m kick.
+            virial = -self.mass * d.dot(&kick);
+            impulse = self.mass * kick.norm_squared().sqrt();
+            energy_change = -0.25 * self.mass * (1.0 - e * e) * approach * approach;
+        }
+        self.discs[i].count = self.discs[i].count.wrapping_add(1);
+        self.discs[j].count = self.discs[j].count.wrapping_add(1);
+        obs.pair(&PairCollision {
+            time: t,
+            i,
+            j,
+            virial,
+            impulse,
+            energy_change,
+        });
+    }
+
+    fn execute_wall<O: Observer>(&mut self, t: f64, i: usize, wall: u32, obs: &mut O) {
+        let a = (wall / 2) as usize;
+        let upper = wall % 2 == 1;
+        let d = &mut self.discs[i];
+        d.advance(t);
+        let v = d.v[a];
+        let (mut virial, mut impulse, mut energy_change) = (0.0, 0.0, 0.0);
+        if (upper && v > 0.0) || (!upper && v < 0.0) {
+            let e = self.rule.wall(t, i, v.abs());
+            let new = -e * v;
+            let dp = self.mass * (new - v);
+            d.v[a] = new;
+            virial = d.r[a] * dp;
+            impulse = dp.abs();
+            energy_change = 0.5 * self.mass * v * v * (e * e - 1.0);
+        }
+        d.count = d.count.wrapping_add(1);
+        obs.wall(&WallCollision {
+            time: t,
+            i,
+            wall,
+            virial,
+            impulse,
+            energy_change,
+        });
+    }
+
+    fn execute_wrap(&mut self, t: f64, i: usize, face: u32) {
+        let a = (face / 2) as usize;
+        let upper = face % 2 == 1;
+        let d = &mut self.discs[i];
+        d.advance(t);
+        d.r[a] = if upper { 0.0 } else { self.domain.size[a] };
+        d.count = d.count.wrapping_add(1);
+        let ax = self.grid.axes[a];
+        if ax.mode == AxisMode::Cells {
+            let mut c = self.grid.split(self.links[i].cell);
+            c[a] = if upper { 0 } else { ax.n - 1 };
+            self.relink(i, c);
+        }
+    }
+
+    fn execute_crossing(&mut self, i: usize, face: u32) {
+        let a = (face / 2) as usize;
+        let mut c = self.grid.split(self.links[i].cell);
+        c[a] = if face % 2 == 1 { c[a] + 1 } else { c[a] - 1 };
+        self.relink(i, c);
+        let l = &mut self.links[i];
+        l.serial = l.serial.wrapping_add(1);
+        l.face = face as u8;
+    }
+}
+
+impl<R: CollisionRule> Model for Discs<R> {
+    #[inline]
+    fn len(&self) -> usize {
+        self.discs.len()
+    }
+
+    #[inline]
+    fn counter(&self, i: usize) -> u32 {
+        self.discs[i].count
+    }
+
+    #[inline]
+    fn is_current(&self, e: &Event) -> bool {
+        let i = e.i as usize;
+        match e.kind {
+            EventKind::Pair => {
+                self.discs[i].count == e.count_i && self.discs[e.j as usize].count == e.count_j
+            }
+            EventKind::Wall => self.discs[i].count == e.count_i,
+            EventKind::Crossing => {
+                self.discs[i].count == e.count_i
+                    && (e.j >= WRAP || self.links[i].serial == e.count_j)
+            }
+        }
+    }
+
+    fn predict<F: FnMut(Event)>(&self, i: usize, sink: &mut F) {
+        let c = self.grid.split(self.links[i].cell);
+        let (xs, nx) = self.grid.axes[0].neighbours(c[0]);
+        let (ys, ny) = self.grid.axes[1].neighbours(c[1]);
+        self.pairs_in(i, &xs[..nx], &ys[..ny], sink);
+        if let Some(e) = self.wall_event(i) {
+            sink(e);
+        }
+        if let Some(e) = self.wrap_event(i) {
+            sink(e);
+        }
+        if let Some(e) = self.cell_crossing_event(i) {
+            sink(e);
+        }
+    }
+
+    fn predict_regrouped<F: FnMut(Event)>(&self, i: usize, sink: &mut F) {
+        let l = &self.links[i];
+        let a = usize::from(l.face / 2);
+        let up = l.face % 2 == 1;
+        let c = self.grid.split(l.cell);
+        if let Some(b) = self.grid.axes[a].beyond(c[a], up) {
+            let o = 1 - a;
+            let (others, no) = self.grid.axes[o].neighbours(c[o]);
+            let line = [b];
+            if a == 0 {
+                self.pairs_in(i, &line, &others[..no], sink);
+            } else {
+                self.pairs_in(i, &others[..no], &line, sink);
+            }
+        }
+        if let Some(e) = self.cell_crossing_event(i) {
+            sink(e);
+        }
+    }
+
+    fn predict_all<F: FnMut(Event)>(&self, sink: &mut F) {
+        let n = self.discs.len();
+        for i in 0..n {
+            if let Some(e) = self.wall_event(i) {
+                sink(e);
+            }
+            if let Some(e) = self.wrap_event(i) {
+                sink(e);
+            }
+            for j in i + 1..n {
+                if let Some(e) = self.scan_pair(i, j) {
+                    sink(e);
+                }
+            }
+        }
+    }
+
+    #[inline]
+    fn execute<O: Observer>(&mut self, e: &Event, obs: &mut O) -> Outcome {
+        let (i, j) = (e.i as usize, e.j as usize);
+        match e.kind {
+            EventKind::Pair => {
+                self.execute_pair(e.time, i, j, obs);
+                Outcome::Two(i, j)
+            }
+            EventKind::Wall => {
+                self.execute_wall(e.time, i, e.j, obs);
+                Outcome::One(i)
+            }
+            EventKind::Crossing if e.j >= WRAP => {
+                self.execute_wrap(e.time, i, e.j - WRAP);
+                Outcome::One(i)
+            }
+            EventKind::Crossing => {
+                self.execute_crossing(i, e.j);
+                Outcome::Regrouped(i)
+            }
+        }
+    }
+
+    fn synchronise(&mut self, t: f64) {
+        for d in &mut self.discs {
+            d.advance(t);
+        }
+    }
+
+    fn rebase(&mut self, shift: f64) {
+        for d in &mut self.discs {
+            d.t -= shift;
+        }
+        self.rule.rebase(shift);
+    }
+
+    fn kinetic_energy(&self) -> f64 {
+        0.5 * self.mass * self.discs.iter().map(|d| d.v.norm_squared()).sum::<f64>()
+    }
+}
+
+impl<R: CollisionRule> Engine for Discs<R> {
+    const DIM: usize = 2;
+
+    fn wall_names(&self) -> &'static [&'static str] {
+        &WALL_NAMES
+    }
+
+    fn positions_json(&self, t: f64) -> Value {
+        Value::Array(
+            self.discs
+                .iter()
+                .map(|d| {
+                    let r = d.position_at(t);
+                    json!([r.x, r.y])
+                })
+                .collect(),
+        )
+    }
+
+    fn velocities_json(&self) -> Value {
+        Value::Array(self.discs.iter().map(|d| json!([d.v.x, d.v.y])).collect())
+    }
+
+    /// `area_fraction`; `pressure` from the collisional virial over the accessible area,
+    /// P A = ⟨K⟩ + Σ r_ij·Δp_i / (2t) (exact on average in a periodic box, and between walls with
+    /// A = Π (L − 2R)); `pressure_walls` from the mean normal force on the walls over the length
+    /// the centres can reach along them; `compressibility` Z = P A / (N T) with T = ⟨K⟩ / N.
+    fn observables(&self, tally: &Tally, out: &mut Map<String, Value>) {
+        out.insert("area_fraction".into(), json!(self.area_fraction()));
+        let t = tally.elapsed.value();
+        let n = self.discs.len() as f64;
+        if t <= 0.0 || n == 0.0 {
+            return;
+        }
+        let k = tally.mean_kinetic();
+        let area = self.domain.accessible_area(self.radius);
+        let pa = k + tally.pair_virial.value() / (2.0 * t);
+        out.insert("pressure".into(), json!(pa / area));
+        if k > 0.0 {
+            out.insert("compressibility".into(), json!(pa / k));
+        }
+        let mut sum = 0.0;
+        let mut walls = 0;
+        for a in 0..2 {
+            if self.domain.boundary[a] == Boundary::Walls {
+                let along = self.domain.accessible_length(1 - a, self.radius);
+                let f = (tally.wall_impulse[2 * a].value() + tally.wall_impulse[2 * a + 1].value())
+                    / (2.0 * t);
+                sum += f / along;
+                walls += 1;
+            }
+        }
+        if walls > 0 {
+            out.insert("pressure_walls".into(), json!(sum / f64::from(walls)));
+        }
+    }
+}

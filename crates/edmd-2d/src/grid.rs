@@ -1,0 +1,256 @@
+//! The cell list: the box cut into cells at least one diameter wide, each holding an intrusive
+//! doubly-linked list of its discs, so that a disc's candidate partners are the discs of the
+//! 3 × 3 cells around its own and moving a disc between cells is O(1).
+
+use crate::geometry::{Boundary, Domain};
+
+/// "No disc": the end of a list.
+pub(crate) const NONE: u32 = u32::MAX;
+
+/// How an axis of the cell list treats its partners.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum AxisMode {
+    /// Hard walls: neighbouring cells only, no images.
+    Walls,
+    /// Periodic with at least 3 cells: the neighbouring cell's wrap fixes the image.
+    Cells,
+    /// Periodic but too short for 3 cells (2 ≤ L/σ < 3): a single cell, and every pair is
+    /// tried with the images −L, 0, +L (like the all-pairs reference).
+    Images,
+}
+
+/// One axis of the cell list.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Axis {
+    pub mode: AxisMode,
+    /// Number of cells (≥ 1).
+    pub n: u32,
+    /// Cell side L / n (≥ σ (1 + 10⁻⁹)).
+    pub side: f64,
+    /// Box side L.
+    pub len: f64,
+}
+
+/// A safety margin on the cell side: a cell is a little wider than one diameter, so a disc
+/// that is a few ulps past a face it has not yet been recorded crossing still finds every
+/// partner it can touch.
+const SIDE_MARGIN: f64 = 1.0 + 1e-9;
+
+impl Axis {
+    fn with_cells(len: f64, boundary: Boundary, n: u32) -> Self {
+        let (mode, n) = match boundary {
+            Boundary::Walls => (AxisMode::Walls, n.max(1)),
+            Boundary::Periodic if n >= 3 => (AxisMode::Cells, n),
+            Boundary::Periodic => (AxisMode::Images, 1),
+        };
+        Self {
+            mode,
+            n,
+            side: len / f64::from(n),
+            len,
+        }
+    }
+
+    /// The cell holding coordinate `x` (clamped into the box).
+    #[inline]
+    pub fn cell_of(&self, x: f64) -> u32 {
+        let c = (x / self.side).floor();
+        if c <= 0.0 {
+            0
+        } else {
+            (c as u32).min(self.n - 1)
+        }
+    }
+
+    /// The cells next to (and including) cell `c` on this axis, each once.
+    #[inline]
+    pub fn neighbours(&self, c: u32) -> ([u32; 3], usize) {
+        match self.mode {
+            AxisMode::Images => ([0, 0, 0], 1),
+            AxisMode::Cells => {
+                let n = self.n;
+                ([(c + n - 1) % n, c, (c + 1) % n], 3)
+            }
+            AxisMode::Walls => {
+                let mut out = [0; 3];
+                let mut k = 0;
+                if c > 0 {
+                    out[k] = c - 1;
+                    k += 1;
+                }
+                out[k] = c;
+                k += 1;
+                if c + 1 < self.n {
+                    out[k] = c + 1;
+                    k += 1;
+                }
+                (out, k)
+            }
+        }
+    }
+
+    /// After a disc moved into cell `c` going up (`+1`) or down: the cell that has just become
+    /// adjacent, if any.
+    #[inline]
+    pub fn beyond(&self, c: u32, up: bool) -> Option<u32> {
+        match self.mode {
+            AxisMode::Images => None,
+            AxisMode::Cells => Some(if up {
+                (c + 1) % self.n
+            } else {
+                (c + self.n - 1) % self.n
+            }),
+            AxisMode::Walls => {
+                if up {
+                    (c + 1 < self.n).then_some(c + 1)
+                } else {
+                    c.checked_sub(1)
+                }
+            }
+        }
+    }
+
+    /// Image shift to add to `x_hi − x_lo` for discs in adjacent cells `c_lo`, `c_hi`
+    /// ([`AxisMode::Cells`] only): `−L` if `hi` is the left neighbour across the wrap.
+    #[inline]
+    pub fn shift(&self, c_lo: u32, c_hi: u32) -> f64 {
+        if c_hi > c_lo + 1 {
+            -self.len
+        } else if c_lo > c_hi + 1 {
+            self.len
+        } else {
+            0.0
+        }
+    }
+}
+
+/// Per-disc cell membership.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Link {
+    /// Cell index `cy · nx + cx`.
+    pub cell: u32,
+    /// Previous disc in the cell's list.
+    pub prev: u32,
+    /// Next disc in the cell's list.
+    pub next: u32,
+    /// Number of cell crossings so far: validates crossing events.
+    pub serial: u32,
+    /// The face crossed last (crossing code, see `discs`): tells which cells became adjacent.
+    pub face: u8,
+}
+
+/// The cell list.
+#[derive(Debug, Clone)]
+pub(crate) struct Grid {
+    pub axes: [Axis; 2],
+    /// First disc of each cell.
+    pub head: Vec<u32>,
+}
+
+impl Grid {
+    /// A grid of cells at least a diameter `sigma` wide (with a tiny margin), at most
+    /// `max_cells` in all (so memory stays O(N) in a dilute box).
+    pub fn new(domain: &Domain, sigma: f64, max_cells: usize) -> Self {
+        let mut n = [0u64; 2];
+        for (a, na) in n.iter_mut().enumerate() {
+            let k = (domain.size[a] / (sigma * SIDE_MARGIN)).floor();
+            *na = if k >= 1.0 { (k as u64).min(1 << 30) } else { 1 };
+        }
+        let cap = max_cells.max(9) as u64;
+        if n[0] * n[1] > cap {
+            let f = ((n[0] * n[1]) as f64 / cap as f64).sqrt();
+            for na in &mut n {
+                *na = ((*na as f64 / f).floor() as u64).max(1);
+            }
+            while n[0] * n[1] > cap {
+                let a = usize::from(n[1] > n[0]);
+                n[a] = (n[a] - 1).max(1);
+            }
+        }
+        let axes = [0, 1].map(|a| Axis::with_cells(domain.size[a], domain.boundary[a], n[a] as u32));
+        let cells = axes[0].n as usize * axes[1].n as usize;
+        Self {
+            axes,
+            head: vec![NONE; cells],
+        }
+    }
+
+    /// Number of cells along x.
+    #[inline]
+    pub fn nx(&self) -> u32 {
+        self.axes[0].n
+    }
+
+    /// The (cx, cy) of a cell index.
+    #[inline]
+    pub fn split(&self, cell: u32) -> [u32; 2] {
+        let nx = self.nx();
+        [cell % nx, cell / nx]
+    }
+
+    /// The cell index of (cx, cy).
+    #[inline]
+    pub fn join(&self, c: [u32; 2]) -> u32 {
+        c[1] * self.nx() + c[0]
+    }
+
+    /// Puts disc `i` at the front of `cell`'s list.
+    #[inline]
+    pub fn insert(&mut self, links: &mut [Link], i: u32, cell: u32) {
+        let h = self.head[cell as usize];
+        links[i as usize].cell = cell;
+        links[i as usize].prev = NONE;
+        links[i as usize].next = h;
+        if h != NONE {
+            links[h as usize].prev = i;
+        }
+        self.head[cell as usize] = i;
+    }
+
+    /// Takes disc `i` out of its cell's list.
+    #[inline]
+    pub fn remove(&mut self, links: &mut [Link], i: u32) {
+        let Link {
+            cell, prev, next, ..
+        } = links[i as usize];
+        if prev == NONE {
+            self.head[cell as usize] = next;
+        } else {
+            links[prev as usize].next = next;
+        }
+        if next != NONE {
+            links[next as usize].prev = prev;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn short_periodic_axes_fall_back_to_one_cell_with_images() {
+        let g = Grid::new(&Domain::periodic(5.0, 30.0), 2.0, 1000);
+        assert_eq!(g.axes[0].mode, AxisMode::Images);
+        assert_eq!(g.axes[0].n, 1);
+        assert_eq!(g.axes[1].mode, AxisMode::Cells);
+        assert_eq!(g.axes[1].n, 14, "30 / 2 = 15 would make the side exactly one diameter");
+        assert!(g.axes[1].side > 2.0);
+    }
+
+    #[test]
+    fn the_cell_count_is_capped_in_a_dilute_box() {
+        let g = Grid::new(&Domain::walls(1e4, 1e4), 2.0, 100);
+        assert!(g.head.len() <= 100);
+        assert!(g.axes[0].side >= 2.0);
+    }
+
+    #[test]
+    fn adjacent_cells_across_the_wrap_get_the_image_shift() {
+        let g = Grid::new(&Domain::periodic(10.0, 10.0), 2.0, 1000);
+        let ax = g.axes[0];
+        assert_eq!(ax.shift(0, ax.n - 1), -10.0);
+        assert_eq!(ax.shift(ax.n - 1, 0), 10.0);
+        assert_eq!(ax.shift(1, 2), 0.0);
+    }
+}
