@@ -1,0 +1,82 @@
+//! The cell-list queue and the all-pairs reference scan carry out the same collisions, bit for
+//! bit: predictions are pure functions of the stored state.
+
+mod common;
+
+use edmd_2d::{Boundary, Discs, Domain, System};
+use edmd_core::{AllPairs, Elastic, EventHeap, EventRecord, Simulation, Stop};
+
+type Record = Vec<(u64, bool, usize, usize)>;
+
+fn sequences(s: &System, collisions: u64) -> (Record, Record) {
+    let bits = |r: EventRecord| -> Record {
+        r.events
+            .into_iter()
+            .map(|(t, p, i, j)| (t.to_bits(), p, i, j))
+            .collect()
+    };
+    let mut q = Simulation::new(
+        Discs::new(s, Elastic).unwrap(),
+        EventHeap::new(),
+        EventRecord::default(),
+        0.0,
+    )
+    .with_rebase_every(u64::MAX);
+    q.run(Stop::Collisions(collisions));
+    let mut a = Simulation::new(
+        Discs::new(s, Elastic).unwrap(),
+        AllPairs,
+        EventRecord::default(),
+        0.0,
+    )
+    .with_rebase_every(u64::MAX);
+    a.run(Stop::Collisions(collisions));
+    assert!(q.counts().crossings > a.counts().crossings, "the cell list crossed faces");
+    (bits(q.observer), bits(a.observer))
+}
+
+fn assert_identical(s: &System, what: &str) {
+    let (q, a) = sequences(s, 10_000);
+    assert_eq!(q.len(), 10_000);
+    let first = q.iter().zip(&a).position(|(x, y)| x != y);
+    assert!(first.is_none(), "{what}: sequences differ at collision {first:?}");
+    assert_eq!(q, a);
+}
+
+#[test]
+fn cell_list_and_all_pairs_give_identical_sequences_between_walls() {
+    assert_identical(&common::system([Boundary::Walls; 2], 60, 0.3, 11), "walls φ = 0.3");
+    assert_identical(&common::system([Boundary::Walls; 2], 80, 0.6, 12), "walls φ = 0.6");
+}
+
+#[test]
+fn cell_list_and_all_pairs_give_identical_sequences_in_a_periodic_box() {
+    assert_identical(&common::system([Boundary::Periodic; 2], 60, 0.3, 21), "periodic φ = 0.3");
+    assert_identical(&common::system([Boundary::Periodic; 2], 80, 0.6, 22), "periodic φ = 0.6");
+}
+
+#[test]
+fn cell_list_and_all_pairs_give_identical_sequences_with_mixed_boundaries() {
+    let b = [Boundary::Periodic, Boundary::Walls];
+    assert_identical(&common::system(b, 60, 0.4, 31), "x periodic, y walls");
+    let b = [Boundary::Walls, Boundary::Periodic];
+    assert_identical(&common::system(b, 60, 0.4, 32), "x walls, y periodic");
+}
+
+#[test]
+fn a_periodic_axis_too_short_for_three_cells_falls_back_to_images_and_still_agrees() {
+    // Ly = 5 (2.5 diameters): one cell along y, every pair tries the images −Ly, 0, +Ly.
+    let domain = Domain::periodic(40.0, 5.0);
+    let mut rng = edmd_core::init::rng(41);
+    let positions = edmd_2d::generate::random_positions(&domain, 1.0, 16, &mut rng).unwrap();
+    let velocities = edmd_core::init::maxwell_boltzmann(&mut rng, 16, 1.0, 1.0, true);
+    let s = System {
+        domain,
+        radius: 1.0,
+        mass: 1.0,
+        positions,
+        velocities,
+    };
+    assert_eq!(Discs::new(&s, Elastic).unwrap().cells()[1], 1);
+    assert_identical(&s, "short periodic axis");
+}
