@@ -325,9 +325,9 @@ impl Canvas {
                 let (a, b) = (p[k], p[(k + 1) % 3]);
                 let (ex, ey) = (b.0 - a.0, b.1 - a.1);
                 let el = (ex * ex + ey * ey).sqrt().max(1e-12);
-                // Outward normal (ey, −ex) for a counter-clockwise triangle (y down).
+                // Signed distance to the edge's line, negative on the triangle's side.
                 let d = sign * ((x - a.0) * ey - (y - a.1) * ex) / el;
-                sd = sd.max(-d);
+                sd = sd.max(d);
             }
             (0.5 - sd).clamp(0.0, 1.0)
         });
