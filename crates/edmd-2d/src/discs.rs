@@ -215,13 +215,14 @@ impl<R: CollisionRule> Discs<R> {
         Some(Event::pair(t, lo, a.count, hi, b.count))
     }
 
-    /// The earliest wall contact of disc `i` (ties: the lower wall number).
+    /// The earliest wall contact of disc `i` on the axes in `axes` (ties: the lower wall
+    /// number).
     #[inline]
-    fn wall_event(&self, i: usize) -> Option<Event> {
+    fn wall_event(&self, i: usize, axes: [bool; 2]) -> Option<Event> {
         let d = &self.discs[i];
         let mut best: Option<(f64, u32)> = None;
         for a in 0..2 {
-            if self.domain.boundary[a] != Boundary::Walls {
+            if !axes[a] || self.domain.boundary[a] != Boundary::Walls {
                 continue;
             }
             let (v, x) = (d.v[a], d.r[a]);
@@ -241,13 +242,14 @@ impl<R: CollisionRule> Discs<R> {
         best.map(|(t, w)| Event::wall(t, i, d.count, w))
     }
 
-    /// The earliest periodic wrap of disc `i`: its centre reaching 0 or L exactly.
+    /// The earliest periodic wrap of disc `i` on the axes in `axes`: its centre reaching 0 or
+    /// L exactly.
     #[inline]
-    fn wrap_event(&self, i: usize) -> Option<Event> {
+    fn wrap_event(&self, i: usize, axes: [bool; 2]) -> Option<Event> {
         let d = &self.discs[i];
         let mut best: Option<(f64, u32)> = None;
         for a in 0..2 {
-            if self.domain.boundary[a] != Boundary::Periodic {
+            if !axes[a] || self.domain.boundary[a] != Boundary::Periodic {
                 continue;
             }
             let (v, x) = (d.v[a], d.r[a]);
@@ -292,6 +294,22 @@ impl<R: CollisionRule> Discs<R> {
         best.map(|(t, code)| self.crossing(t, i, code))
     }
 
+    /// The axes on which disc `i` is in the outermost cell it is moving towards. Only there can
+    /// it reach a wall or the periodic edge before its next cell crossing (a cell is wider than
+    /// a diameter, so the last inner face lies before L − R), so the queue is given boundary
+    /// events only for these axes; entering such a cell adds them (`predict_regrouped`). This
+    /// keeps about one event per prediction out of the queue in a large box. The all-pairs
+    /// scan reports every boundary event; the times are the same bits either way.
+    #[inline]
+    fn outer_axes(&self, i: usize) -> [bool; 2] {
+        let c = self.grid.split(self.links[i].cell);
+        let v = self.discs[i].v;
+        [0, 1].map(|a| {
+            let ax = &self.grid.axes[a];
+            ax.n == 1 || (v[a] > 0.0 && c[a] == ax.n - 1) || (v[a] < 0.0 && c[a] == 0)
+        })
+    }
+
     /// A crossing event stamped with the disc's counter and crossing serial.
     #[inline]
     fn crossing(&self, t: f64, i: usize, code: u32) -> Event {
@@ -332,9 +350,7 @@ impl<R: CollisionRule> Discs<R> {
     fn execute_pair<O: Observer>(&mut self, t: f64, i: usize, j: usize, obs: &mut O) {
         self.discs[i].advance(t);
         self.discs[j].advance(t);
-        let d = self
-            .domain
-            .minimum_image(self.discs[j].r - self.discs[i].r);
+        let d = self.domain.minimum_image(self.discs[j].r - self.discs[i].r);
         let u = self.discs[j].v - self.discs[i].v;
         let b = d.dot(&u);
         let (mut virial, mut impulse, mut energy_change) = (0.0, 0.0, 0.0);
@@ -346,7 +362,7 @@ impl<R: CollisionRule> Discs<R> {
             let e = self.rule.pair(t, i, j, approach);
             let kick = normal_kick(d, u, e);
             self.discs[i].v += kick;
-            self.discs[j].v = self.discs[j].v - kick;
+            self.discs[j].v -= kick;
             // r_ij = −d, Δp_i = m kick.
             virial = -self.mass * d.dot(&kick);
             impulse = self.mass * kick.norm_squared().sqrt();
@@ -448,10 +464,11 @@ impl<R: CollisionRule> Model for Discs<R> {
         let (xs, nx) = self.grid.axes[0].neighbours(c[0]);
         let (ys, ny) = self.grid.axes[1].neighbours(c[1]);
         self.pairs_in(i, &xs[..nx], &ys[..ny], sink);
-        if let Some(e) = self.wall_event(i) {
+        let outer = self.outer_axes(i);
+        if let Some(e) = self.wall_event(i, outer) {
             sink(e);
         }
-        if let Some(e) = self.wrap_event(i) {
+        if let Some(e) = self.wrap_event(i, outer) {
             sink(e);
         }
         if let Some(e) = self.cell_crossing_event(i) {
@@ -474,6 +491,16 @@ impl<R: CollisionRule> Model for Discs<R> {
                 self.pairs_in(i, &others[..no], &line, sink);
             }
         }
+        let outer = self.outer_axes(i);
+        if outer[a] {
+            // Just entered the outermost cell: the wall or the edge ahead is now reachable.
+            if let Some(e) = self.wall_event(i, outer) {
+                sink(e);
+            }
+            if let Some(e) = self.wrap_event(i, outer) {
+                sink(e);
+            }
+        }
         if let Some(e) = self.cell_crossing_event(i) {
             sink(e);
         }
@@ -482,10 +509,10 @@ impl<R: CollisionRule> Model for Discs<R> {
     fn predict_all<F: FnMut(Event)>(&self, sink: &mut F) {
         let n = self.discs.len();
         for i in 0..n {
-            if let Some(e) = self.wall_event(i) {
+            if let Some(e) = self.wall_event(i, [true; 2]) {
                 sink(e);
             }
-            if let Some(e) = self.wrap_event(i) {
+            if let Some(e) = self.wrap_event(i, [true; 2]) {
                 sink(e);
             }
             for j in i + 1..n {

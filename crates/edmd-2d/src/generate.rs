@@ -170,7 +170,11 @@ pub fn lattice_positions(
                 "cannot fit {n} discs of radius {radius} on a {} lattice in a {} × {} box \
                  (area fraction {phi:.4}): the best lattice ({nx} × {ny}) puts sites {d:.6} apart, \
                  less than the diameter {sigma}; {limit}",
-                if kind == Placement::Square { "square" } else { "hexagonal" },
+                if kind == Placement::Square {
+                    "square"
+                } else {
+                    "hexagonal"
+                },
                 domain.size[0],
                 domain.size[1]
             ),
@@ -284,8 +288,7 @@ pub fn box_for_area_fraction(
         let better = match &best {
             None => true,
             Some(b) => {
-                (key.0 && !b.0)
-                    || (key.0 == b.0 && (key.1 < b.1 || (key.1 == b.1 && key.2 < b.2)))
+                (key.0 && !b.0) || (key.0 == b.0 && (key.1 < b.1 || (key.1 == b.1 && key.2 < b.2)))
             }
         };
         if better {
@@ -296,6 +299,7 @@ pub fn box_for_area_fraction(
 }
 
 #[cfg(test)]
+#[allow(clippy::unwrap_used)]
 mod tests {
     use super::*;
     use crate::system::first_overlap;
@@ -316,8 +320,9 @@ mod tests {
 
     #[test]
     fn square_lattice_fits_up_to_pi_over_4_and_refuses_more() {
-        let size = box_for_area_fraction([Boundary::Periodic; 2], 1.0, 400, 0.78, Placement::Square)
-            .unwrap();
+        let size =
+            box_for_area_fraction([Boundary::Periodic; 2], 1.0, 400, 0.78, Placement::Square)
+                .unwrap();
         let d = Domain::new(size, [Boundary::Periodic; 2]);
         assert!(lattice_positions(&d, 1.0, 400, Placement::Square).is_ok());
         let size = box_for_area_fraction([Boundary::Periodic; 2], 1.0, 400, 0.8, Placement::Square)
@@ -334,6 +339,8 @@ mod tests {
         let b = random_positions(&d, 1.0, 50, &mut edmd_core::init::rng(3)).unwrap();
         assert_eq!(a, b);
         assert!(first_overlap(&d, 1.0, &a).is_none());
-        assert!(a.iter().all(|p| p.x >= 1.0 && p.x <= 29.0 && p.y >= 1.0 && p.y <= 29.0));
+        assert!(a
+            .iter()
+            .all(|p| p.x >= 1.0 && p.x <= 29.0 && p.y >= 1.0 && p.y <= 29.0));
     }
 }

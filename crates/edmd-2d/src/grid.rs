@@ -167,7 +167,8 @@ impl Grid {
                 n[a] = (n[a] - 1).max(1);
             }
         }
-        let axes = [0, 1].map(|a| Axis::with_cells(domain.size[a], domain.boundary[a], n[a] as u32));
+        let axes =
+            [0, 1].map(|a| Axis::with_cells(domain.size[a], domain.boundary[a], n[a] as u32));
         let cells = axes[0].n as usize * axes[1].n as usize;
         Self {
             axes,
@@ -225,6 +226,7 @@ impl Grid {
 }
 
 #[cfg(test)]
+#[allow(clippy::unwrap_used)]
 mod tests {
     use super::*;
 
@@ -234,7 +236,10 @@ mod tests {
         assert_eq!(g.axes[0].mode, AxisMode::Images);
         assert_eq!(g.axes[0].n, 1);
         assert_eq!(g.axes[1].mode, AxisMode::Cells);
-        assert_eq!(g.axes[1].n, 14, "30 / 2 = 15 would make the side exactly one diameter");
+        assert_eq!(
+            g.axes[1].n, 14,
+            "30 / 2 = 15 would make the side exactly one diameter"
+        );
         assert!(g.axes[1].side > 2.0);
     }
 

@@ -50,7 +50,10 @@ impl System {
                 ),
             ));
         }
-        for (key, xs) in [("positions", &self.positions), ("velocities", &self.velocities)] {
+        for (key, xs) in [
+            ("positions", &self.positions),
+            ("velocities", &self.velocities),
+        ] {
             for (k, p) in xs.iter().enumerate() {
                 for a in 0..2 {
                     edmd_core::error::finite(|| format!("{key}[{k}][{a}]"), p[a])?;
@@ -77,7 +80,11 @@ impl System {
                 }
             }
         }
-        let wrapped: Vec<Vec2> = self.positions.iter().map(|p| self.domain.wrap(*p)).collect();
+        let wrapped: Vec<Vec2> = self
+            .positions
+            .iter()
+            .map(|p| self.domain.wrap(*p))
+            .collect();
         if let Some((i, j, distance)) = first_overlap(&self.domain, radius, &wrapped) {
             return Err(EdmdError::Overlap {
                 i,

@@ -1,5 +1,7 @@
 //! Conservation laws and exact bookkeeping identities over long runs.
 
+#![allow(clippy::unwrap_used)] // tests fail loudly by design
+
 mod common;
 
 use edmd_2d::{Boundary, Discs, Vec2};
@@ -9,7 +11,9 @@ use edmd_core::{
 };
 
 fn momentum<R: CollisionRule>(m: &Discs<R>) -> Vec2 {
-    m.discs().iter().fold(Vec2::zeros(), |p, d| p + d.v * m.mass())
+    m.discs()
+        .iter()
+        .fold(Vec2::zeros(), |p, d| p + d.v * m.mass())
 }
 
 #[test]
@@ -73,14 +77,25 @@ fn no_two_discs_overlap_by_more_than_1e_9_diameters_at_area_fraction_0_8() {
     let mut pairs = 0u64;
     let mut worst = f64::INFINITY;
     while pairs < 300_000 {
-        let e = sim.step(f64::INFINITY).expect("a closed box always has events");
+        let e = sim
+            .step(f64::INFINITY)
+            .expect("a closed box always has events");
         if e.kind != EventKind::Pair {
             continue;
         }
         pairs += 1;
-        let d = sim.model.separation(e.i as usize, e.j as usize, e.time).norm();
+        let d = sim
+            .model
+            .separation(e.i as usize, e.j as usize, e.time)
+            .norm();
         worst = worst.min(d);
-        assert!(d >= limit, "pair ({}, {}) at {} overlaps: distance {d}", e.i, e.j, e.time);
+        assert!(
+            d >= limit,
+            "pair ({}, {}) at {} overlaps: distance {d}",
+            e.i,
+            e.j,
+            e.time
+        );
         if pairs % 50_000 == 0 {
             let now = sim.now();
             let n = sim.model.len();

@@ -1,5 +1,7 @@
 //! Single collisions against hand-derived times and velocities.
 
+#![allow(clippy::unwrap_used)] // tests fail loudly by design
+
 use approx::assert_abs_diff_eq;
 use edmd_2d::{Discs, Domain, System, Vec2};
 use edmd_core::{
@@ -95,7 +97,9 @@ fn pair_at_exact_contact_that_recedes_produces_no_event() {
     );
     let m = Discs::new(&s, Elastic).unwrap();
     let mut pairs = 0;
-    m.predict(0, &mut |e: Event| pairs += usize::from(e.kind == EventKind::Pair));
+    m.predict(0, &mut |e: Event| {
+        pairs += usize::from(e.kind == EventKind::Pair)
+    });
     m.predict_all(&mut |e: Event| pairs += usize::from(e.kind == EventKind::Pair));
     assert_eq!(pairs, 0);
 }
@@ -157,7 +161,11 @@ fn periodic_wrap_moves_the_centre_to_the_opposite_edge_at_the_exact_time() {
         }
     }
     assert_eq!(wraps[0], (2.0, Vec2::new(0.0, 5.5)));
-    assert_eq!(sim.model.discs()[0].count, 1, "a wrap changes the stored state");
+    assert_eq!(
+        sim.model.discs()[0].count,
+        1,
+        "a wrap changes the stored state"
+    );
 }
 
 #[test]
@@ -193,6 +201,10 @@ fn cell_crossing_keeps_the_counter_and_a_second_crossing_event_of_the_same_face_
     assert_eq!(e.kind, EventKind::Crossing);
     assert!(e.j < 4);
     assert_eq!(sim.model.discs()[0].count, 0);
-    assert_eq!(sim.model.discs()[0].t, 0.0, "a crossing does not advance the disc");
+    assert_eq!(
+        sim.model.discs()[0].t,
+        0.0,
+        "a crossing does not advance the disc"
+    );
     assert!(!sim.model.is_current(&e), "its serial moved on");
 }

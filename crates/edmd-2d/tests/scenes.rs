@@ -1,5 +1,7 @@
 //! Scene files: the shipped scenes run, runs are reproducible, bad input is a typed error.
 
+#![allow(clippy::unwrap_used)] // tests fail loudly by design
+
 use edmd_2d::{render, run_scene, Domain, Format, System, Vec2};
 use serde_json::Value;
 
@@ -45,9 +47,12 @@ fn same_scene_same_seed_gives_the_same_final_state_with_either_scheduler() {
     let a = run_scene(text, None).unwrap().summary;
     let b = run_scene(text, None).unwrap().summary;
     assert_eq!(a["positions"], b["positions"]);
-    let c = run_scene(&text.replace("\"seed\": 5", "\"seed\": 5, \"scheduler\": \"all-pairs\""), None)
-        .unwrap()
-        .summary;
+    let c = run_scene(
+        &text.replace("\"seed\": 5", "\"seed\": 5, \"scheduler\": \"all-pairs\""),
+        None,
+    )
+    .unwrap()
+    .summary;
     assert_eq!(a["positions"], c["positions"]);
     assert_eq!(a["velocities"], c["velocities"]);
 }
@@ -61,7 +66,9 @@ fn collision_log_names_the_walls() {
     let log = std::fs::read_to_string(&path).unwrap();
     let rows = log.lines().count() as u64 - 1;
     assert_eq!(rows, out.counts.collisions());
-    assert!(log.lines().any(|l| l.ends_with(",wall,") || l.contains(",wall,")));
+    assert!(log
+        .lines()
+        .any(|l| l.ends_with(",wall,") || l.contains(",wall,")));
     assert!(log.contains("left") || log.contains("right") || log.contains("top"));
     std::fs::remove_dir_all(&dir).unwrap();
 }
@@ -72,7 +79,11 @@ fn render_draws_svg_and_png_of_the_initial_and_a_later_state() {
     let svg = String::from_utf8(render(&text, None, Format::Svg, true).unwrap()).unwrap();
     assert!(svg.starts_with("<svg"));
     assert_eq!(svg.matches("<circle").count(), 20);
-    assert_eq!(svg.matches("<polygon").count(), 20, "one arrow per moving disc");
+    assert_eq!(
+        svg.matches("<polygon").count(),
+        20,
+        "one arrow per moving disc"
+    );
     let png = render(&text, Some(50.0), Format::Png, false).unwrap();
     assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
     let later = render(&text, Some(50.0), Format::Svg, false).unwrap();
@@ -192,7 +203,10 @@ fn bad_input_is_an_error_that_names_the_problem() {
     for (text, words) in &cases {
         let e = error_of(text);
         for w in *words {
-            assert!(e.contains(w), "expected `{w}` in the error for {text}\ngot: {e}");
+            assert!(
+                e.contains(w),
+                "expected `{w}` in the error for {text}\ngot: {e}"
+            );
         }
     }
 }
@@ -220,7 +234,10 @@ fn non_finite_numbers_are_refused_with_their_place() {
     let mut s = base.clone();
     s.velocities[0].x = f64::INFINITY;
     let e = s.check().unwrap_err().to_string();
-    assert!(e.contains("velocities[0][0]") && e.contains("finite"), "{e}");
+    assert!(
+        e.contains("velocities[0][0]") && e.contains("finite"),
+        "{e}"
+    );
     let mut s = base.clone();
     s.domain.size[0] = f64::NAN;
     let e = s.check().unwrap_err().to_string();

@@ -1,6 +1,8 @@
 //! The cell-list queue and the all-pairs reference scan carry out the same collisions, bit for
 //! bit: predictions are pure functions of the stored state.
 
+#![allow(clippy::unwrap_used)] // tests fail loudly by design
+
 mod common;
 
 use edmd_2d::{Boundary, Discs, Domain, System};
@@ -31,7 +33,10 @@ fn sequences(s: &System, collisions: u64) -> (Record, Record) {
     )
     .with_rebase_every(u64::MAX);
     a.run(Stop::Collisions(collisions));
-    assert!(q.counts().crossings > a.counts().crossings, "the cell list crossed faces");
+    assert!(
+        q.counts().crossings > a.counts().crossings,
+        "the cell list crossed faces"
+    );
     (bits(q.observer), bits(a.observer))
 }
 
@@ -39,20 +44,35 @@ fn assert_identical(s: &System, what: &str) {
     let (q, a) = sequences(s, 10_000);
     assert_eq!(q.len(), 10_000);
     let first = q.iter().zip(&a).position(|(x, y)| x != y);
-    assert!(first.is_none(), "{what}: sequences differ at collision {first:?}");
+    assert!(
+        first.is_none(),
+        "{what}: sequences differ at collision {first:?}"
+    );
     assert_eq!(q, a);
 }
 
 #[test]
 fn cell_list_and_all_pairs_give_identical_sequences_between_walls() {
-    assert_identical(&common::system([Boundary::Walls; 2], 60, 0.3, 11), "walls φ = 0.3");
-    assert_identical(&common::system([Boundary::Walls; 2], 80, 0.6, 12), "walls φ = 0.6");
+    assert_identical(
+        &common::system([Boundary::Walls; 2], 60, 0.3, 11),
+        "walls φ = 0.3",
+    );
+    assert_identical(
+        &common::system([Boundary::Walls; 2], 80, 0.6, 12),
+        "walls φ = 0.6",
+    );
 }
 
 #[test]
 fn cell_list_and_all_pairs_give_identical_sequences_in_a_periodic_box() {
-    assert_identical(&common::system([Boundary::Periodic; 2], 60, 0.3, 21), "periodic φ = 0.3");
-    assert_identical(&common::system([Boundary::Periodic; 2], 80, 0.6, 22), "periodic φ = 0.6");
+    assert_identical(
+        &common::system([Boundary::Periodic; 2], 60, 0.3, 21),
+        "periodic φ = 0.3",
+    );
+    assert_identical(
+        &common::system([Boundary::Periodic; 2], 80, 0.6, 22),
+        "periodic φ = 0.6",
+    );
 }
 
 #[test]

@@ -1,5 +1,6 @@
 //! Shared builders for the integration tests.
 #![allow(dead_code)]
+#![allow(clippy::unwrap_used)] // tests fail loudly by design
 
 use edmd_2d::generate::{box_for_area_fraction, lattice_positions, random_positions, Placement};
 use edmd_2d::{Boundary, Domain, System};
