@@ -221,8 +221,8 @@ impl<R: CollisionRule> Discs<R> {
     fn wall_event(&self, i: usize, axes: [bool; 2]) -> Option<Event> {
         let d = &self.discs[i];
         let mut best: Option<(f64, u32)> = None;
-        for a in 0..2 {
-            if !axes[a] || self.domain.boundary[a] != Boundary::Walls {
+        for (a, &on) in axes.iter().enumerate() {
+            if !on || self.domain.boundary[a] != Boundary::Walls {
                 continue;
             }
             let (v, x) = (d.v[a], d.r[a]);
@@ -248,8 +248,8 @@ impl<R: CollisionRule> Discs<R> {
     fn wrap_event(&self, i: usize, axes: [bool; 2]) -> Option<Event> {
         let d = &self.discs[i];
         let mut best: Option<(f64, u32)> = None;
-        for a in 0..2 {
-            if !axes[a] || self.domain.boundary[a] != Boundary::Periodic {
+        for (a, &on) in axes.iter().enumerate() {
+            if !on || self.domain.boundary[a] != Boundary::Periodic {
                 continue;
             }
             let (v, x) = (d.v[a], d.r[a]);
