@@ -1,1 +1,1 @@
-//! x
+//! Cross-crate integration tests for edmd live in `tests/tests/`.

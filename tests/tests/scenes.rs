@@ -1,0 +1,53 @@
+//! Every scene shipped in `scenes/` loads, runs and reaches its stop condition.
+
+use std::path::Path;
+
+fn scenes() -> Vec<std::path::PathBuf> {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenes");
+    let mut v: Vec<_> = std::fs::read_dir(&dir)
+        .expect("scenes folder")
+        .map(|e| e.expect("entry").path())
+        .filter(|p| p.extension().is_some_and(|x| x == "json"))
+        .collect();
+    v.sort();
+    v
+}
+
+#[test]
+fn every_shipped_one_dimensional_scene_runs_to_completion() {
+    let mut ran = 0;
+    for path in scenes() {
+        let text = std::fs::read_to_string(&path).expect("readable");
+        let v: serde_json::Value = serde_json::from_str(&text).expect("valid JSON");
+        if v["dimension"] != 1 {
+            continue;
+        }
+        let out =
+            edmd_1d::run_scene(&text, None).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        assert_eq!(
+            out.status,
+            edmd_core::Status::Completed,
+            "{}",
+            path.display()
+        );
+        ran += 1;
+    }
+    assert!(ran >= 2, "chain-box and chain-wall at least");
+}
+
+#[test]
+fn chain_on_a_wall_loses_energy_and_ends_quiescent_with_all_beads_leaving() {
+    let text = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenes/chain-wall.json"),
+    )
+    .expect("scene");
+    let out = edmd_1d::run_scene(&text, None).expect("runs");
+    let s = &out.summary;
+    let e0 = s["kinetic_energy_initial"].as_f64().expect("number");
+    let e1 = s["kinetic_energy_final"].as_f64().expect("number");
+    assert!(e1 < e0 && e1 > 0.0);
+    // Quiescent: velocities non-decreasing from the wall outward and none moving toward it.
+    let v: Vec<f64> = serde_json::from_value(s["velocities"].clone()).expect("array");
+    assert!(v.iter().all(|&x| x >= 0.0), "{v:?}");
+    assert!(v.windows(2).all(|w| w[0] <= w[1]), "{v:?}");
+}
