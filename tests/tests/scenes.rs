@@ -1,4 +1,5 @@
 //! Every scene shipped in `scenes/` loads, runs and reaches its stop condition.
+#![allow(clippy::unwrap_used)] // tests fail loudly by design
 
 use std::path::Path;
 

@@ -6,6 +6,8 @@
 //! - `cargo xtask study restitution [--quick]`: the effective-restitution study of a chain
 //!   hitting a wall (`docs/restitution.md`).
 
+// Shared by the validation cases and the studies; not every style is used by every job.
+#[allow(dead_code)]
 mod plot;
 mod study;
 mod validate;

@@ -64,6 +64,9 @@ pub struct Plot {
     pub series: Vec<Series>,
 }
 
+/// A point in pixels with its error bar's ends in pixels.
+type Mapped = (f64, f64, Option<(f64, f64)>);
+
 const COLOURS: [&str; 8] = [
     "#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b", "#e377c2", "#17becf",
 ];
@@ -76,7 +79,7 @@ const B: f64 = 60.0;
 
 fn nice_ticks(lo: f64, hi: f64) -> Vec<f64> {
     let span = hi - lo;
-    if !(span > 0.0) {
+    if span.is_nan() || span <= 0.0 {
         return vec![lo];
     }
     let raw = span / 6.0;
@@ -227,7 +230,7 @@ impl Plot {
         );
         for (k, series) in self.series.iter().enumerate() {
             let c = COLOURS[k % COLOURS.len()];
-            let mapped: Vec<(f64, f64, Option<(f64, f64)>)> = series
+            let mapped: Vec<Mapped> = series
                 .points
                 .iter()
                 .enumerate()

@@ -1,9 +1,10 @@
 //! Physics of the 1D engine against exact results.
+#![allow(clippy::unwrap_used)] // tests fail loudly by design
 
 use edmd_1d::{Chain, End, Ends, Scene};
 use edmd_core::{
-    AllPairs, Constant, Elastic, EventHeap, EventRecord, Model, Restitution, Scheduler, Simulation,
-    Stop,
+    AllPairs, Constant, EarliestEventQueue, Elastic, EventHeap, EventRecord, Model, Restitution,
+    Scheduler, Simulation, Stop,
 };
 
 const OPEN: Ends = Ends::Line {
@@ -150,7 +151,7 @@ fn sequence<S: Scheduler<Chain<Constant>>>(
 }
 
 #[test]
-fn priority_queue_and_all_pairs_scan_give_identical_event_sequences() {
+fn priority_queues_and_all_pairs_scan_give_identical_event_sequences() {
     for (seed, ends, e) in [
         (1, r#""left": "wall", "right": "wall""#, 1.0),
         (2, r#""left": "wall", "right": "open""#, 0.95),
@@ -165,8 +166,10 @@ fn priority_queue_and_all_pairs_scan_give_identical_event_sequences() {
         ));
         let a = sequence(&p, EventHeap::new(), e);
         let b = sequence(&p, AllPairs, e);
+        let c = sequence(&p, EarliestEventQueue::new(), e);
         assert!(a.len() > 100, "seed {seed}: only {} events", a.len());
-        assert_eq!(a, b, "seed {seed}");
+        assert_eq!(a, b, "seed {seed}: heap vs all-pairs");
+        assert_eq!(c, b, "seed {seed}: earliest-event queue vs all-pairs");
     }
 }
 

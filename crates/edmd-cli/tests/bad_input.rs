@@ -1,5 +1,6 @@
 //! Every kind of bad input, through the binary: one clear line naming the problem, exit code 2,
 //! never a panic.
+#![allow(clippy::unwrap_used)] // tests fail loudly by design
 
 use std::process::Command;
 

@@ -1,4 +1,5 @@
 //! `edmd run` end to end: the summary and collision log files.
+#![allow(clippy::unwrap_used)] // tests fail loudly by design
 
 use std::process::Command;
 

@@ -101,6 +101,6 @@ pub use model::{Model, Outcome};
 pub use observe::{EventRecord, Observer, PairCollision, Sum, Tally, WallCollision};
 pub use particle::Particle;
 pub use rule::{CollisionRule, Constant, Elastic, Restitution, SpeedThreshold, TcModel};
-pub use scheduler::{AllPairs, EventHeap, Scheduler};
+pub use scheduler::{AllPairs, EarliestEventQueue, EventHeap, Scheduler};
 pub use sim::{CollapseInfo, Counts, Limits, Simulation, Status, Stop};
 pub use vector::Vector;

@@ -7,7 +7,7 @@ use crate::io::AtomicFile;
 use crate::model::Model;
 use crate::observe::{Observer, PairCollision, Tally, WallCollision};
 use crate::scene::SchedulerKind;
-use crate::scheduler::{AllPairs, EventHeap, Scheduler};
+use crate::scheduler::{AllPairs, EarliestEventQueue, EventHeap, Scheduler};
 use crate::sim::{Counts, Limits, Simulation, Status, Stop};
 use serde_json::{json, Map, Value};
 use std::io::Write;
@@ -92,7 +92,8 @@ impl Observer for CsvLog {
 /// Runs `model` as `opts` says and assembles the summary.
 pub fn run<M: Engine>(model: M, opts: &RunOptions) -> Result<RunOutput> {
     match opts.scheduler {
-        SchedulerKind::Queue => with_scheduler(model, EventHeap::new(), opts),
+        SchedulerKind::Queue => with_scheduler(model, EarliestEventQueue::new(), opts),
+        SchedulerKind::Heap => with_scheduler(model, EventHeap::new(), opts),
         SchedulerKind::AllPairs => with_scheduler(model, AllPairs, opts),
     }
 }

@@ -94,9 +94,12 @@ impl StopSpec {
 #[derive(Debug, Clone, Copy, Default, Deserialize, Serialize, PartialEq, Eq)]
 #[serde(rename_all = "kebab-case")]
 pub enum SchedulerKind {
-    /// Binary heap of predicted events (O(log N) per event). The default.
+    /// One pending event per particle in an indexed binary heap (O(log N) per event, N
+    /// entries). The default.
     #[default]
     Queue,
+    /// Every predicted event in a binary heap with lazy deletion (O(log N) per event).
+    Heap,
     /// Reference scan of all pairs every step (O(N²) per event).
     AllPairs,
 }

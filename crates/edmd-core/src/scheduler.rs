@@ -139,3 +139,161 @@ impl<M: Model> Scheduler<M> for AllPairs {
         "all-pairs"
     }
 }
+
+/// One pending event per particle — its earliest — in an indexed binary heap of N entries
+/// (after Smallenburg's "single event" EDMD).
+///
+/// A particle's entry is never later than its earliest valid event: when it executes, both
+/// participants are predicted again; a pair event is kept only by the particle that predicted
+/// it, and the partner's own (now possibly later) entry surfaces as stale and is predicted again
+/// then. Every popped stale entry is replaced by its owner's fresh prediction, so the earliest
+/// valid event overall always reaches the front, and ties resolve by [`Event`]'s order: the
+/// sequence is the same as [`EventHeap`]'s. Memory is one event per particle.
+#[derive(Debug, Clone, Default)]
+pub struct EarliestEventQueue {
+    entry: Vec<Event>,
+    heap: Vec<u32>,
+    pos: Vec<u32>,
+}
+
+const NEVER: Event = Event {
+    time: f64::INFINITY,
+    i: u32::MAX,
+    j: u32::MAX,
+    kind: EventKind::Crossing,
+    count_i: 0,
+    count_j: 0,
+};
+
+impl EarliestEventQueue {
+    /// An empty queue.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    #[inline]
+    fn earliest<M: Model>(model: &M, p: usize) -> Event {
+        let mut best = NEVER;
+        model.predict(p, &mut |e: Event| {
+            if e < best {
+                best = e;
+            }
+        });
+        best
+    }
+
+    #[inline]
+    fn less(&self, a: u32, b: u32) -> bool {
+        self.entry[a as usize] < self.entry[b as usize]
+    }
+
+    #[inline]
+    fn sift_up(&mut self, mut k: usize) {
+        let p = self.heap[k];
+        while k > 0 {
+            let parent = (k - 1) / 2;
+            let q = self.heap[parent];
+            if !self.less(p, q) {
+                break;
+            }
+            self.heap[k] = q;
+            self.pos[q as usize] = k as u32;
+            k = parent;
+        }
+        self.heap[k] = p;
+        self.pos[p as usize] = k as u32;
+    }
+
+    #[inline]
+    fn sift_down(&mut self, mut k: usize) {
+        let n = self.heap.len();
+        let p = self.heap[k];
+        loop {
+            let l = 2 * k + 1;
+            if l >= n {
+                break;
+            }
+            let r = l + 1;
+            let c = if r < n && self.less(self.heap[r], self.heap[l]) {
+                r
+            } else {
+                l
+            };
+            let q = self.heap[c];
+            if !self.less(q, p) {
+                break;
+            }
+            self.heap[k] = q;
+            self.pos[q as usize] = k as u32;
+            k = c;
+        }
+        self.heap[k] = p;
+        self.pos[p as usize] = k as u32;
+    }
+
+    #[inline]
+    fn set(&mut self, p: usize, e: Event) {
+        let old = self.entry[p];
+        self.entry[p] = e;
+        let k = self.pos[p] as usize;
+        if e < old {
+            self.sift_up(k);
+        } else {
+            self.sift_down(k);
+        }
+    }
+
+    #[inline]
+    fn refresh<M: Model>(&mut self, model: &M, p: usize) {
+        let e = Self::earliest(model, p);
+        self.set(p, e);
+    }
+}
+
+impl<M: Model> Scheduler<M> for EarliestEventQueue {
+    fn rebuild(&mut self, model: &M) {
+        let n = model.len();
+        self.entry = (0..n).map(|p| Self::earliest(model, p)).collect();
+        self.heap = (0..n as u32).collect();
+        self.pos = (0..n as u32).collect();
+        for k in (0..n / 2).rev() {
+            self.sift_down(k);
+        }
+    }
+
+    #[inline]
+    fn next(&mut self, model: &M, horizon: f64) -> Option<Event> {
+        loop {
+            let p = *self.heap.first()? as usize;
+            let e = self.entry[p];
+            if e.time == f64::INFINITY {
+                return None;
+            }
+            if !model.is_current(&e) {
+                self.refresh(model, p);
+                continue;
+            }
+            // The entry stays until `update` predicts its participants (the owner is one).
+            return (e.time <= horizon).then_some(e);
+        }
+    }
+
+    #[inline]
+    fn update(&mut self, model: &M, outcome: Outcome) {
+        match outcome {
+            Outcome::One(i) | Outcome::Regrouped(i) => self.refresh(model, i),
+            Outcome::Two(i, j) => {
+                self.refresh(model, i);
+                self.refresh(model, j);
+            }
+        }
+    }
+
+    fn pending(&self) -> usize {
+        self.entry.len()
+    }
+
+    fn name(&self) -> &'static str {
+        "earliest-event queue"
+    }
+}
