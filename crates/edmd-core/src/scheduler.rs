@@ -140,7 +140,7 @@ impl<M: Model> Scheduler<M> for AllPairs {
     }
 }
 
-/// One pending event per particle — its earliest — in an indexed binary heap of N entries
+/// One pending event per particle — its earliest — in an indexed 4-ary heap of N entries
 /// (after Smallenburg's "single event" EDMD).
 ///
 /// A particle's entry is never later than its earliest valid event: when it executes, both
@@ -149,11 +149,20 @@ impl<M: Model> Scheduler<M> for AllPairs {
 /// then. Every popped stale entry is replaced by its owner's fresh prediction, so the earliest
 /// valid event overall always reaches the front, and ties resolve by [`Event`]'s order: the
 /// sequence is the same as [`EventHeap`]'s. Memory is one event per particle.
+///
+/// The heap stores `(time, particle)` slots inline, four children to a node, so a sift touches
+/// one or two cache lines per level; the full event is consulted only to break exact time ties.
 #[derive(Debug, Clone, Default)]
 pub struct EarliestEventQueue {
     entry: Vec<Event>,
-    heap: Vec<u32>,
+    heap: Vec<Slot>,
     pos: Vec<u32>,
+}
+
+#[derive(Debug, Clone, Copy)]
+struct Slot {
+    time: f64,
+    p: u32,
 }
 
 const NEVER: Event = Event {
@@ -164,6 +173,8 @@ const NEVER: Event = Event {
     count_i: 0,
     count_j: 0,
 };
+
+const ARITY: usize = 4;
 
 impl EarliestEventQueue {
     /// An empty queue.
@@ -183,52 +194,54 @@ impl EarliestEventQueue {
     }
 
     #[inline]
-    fn less(&self, a: u32, b: u32) -> bool {
-        self.entry[a as usize] < self.entry[b as usize]
+    fn less(&self, a: Slot, b: Slot) -> bool {
+        a.time < b.time || (a.time == b.time && self.entry[a.p as usize] < self.entry[b.p as usize])
+    }
+
+    #[inline]
+    fn place(&mut self, k: usize, s: Slot) {
+        self.heap[k] = s;
+        self.pos[s.p as usize] = k as u32;
     }
 
     #[inline]
     fn sift_up(&mut self, mut k: usize) {
-        let p = self.heap[k];
+        let s = self.heap[k];
         while k > 0 {
-            let parent = (k - 1) / 2;
+            let parent = (k - 1) / ARITY;
             let q = self.heap[parent];
-            if !self.less(p, q) {
+            if !self.less(s, q) {
                 break;
             }
-            self.heap[k] = q;
-            self.pos[q as usize] = k as u32;
+            self.place(k, q);
             k = parent;
         }
-        self.heap[k] = p;
-        self.pos[p as usize] = k as u32;
+        self.place(k, s);
     }
 
     #[inline]
     fn sift_down(&mut self, mut k: usize) {
         let n = self.heap.len();
-        let p = self.heap[k];
+        let s = self.heap[k];
         loop {
-            let l = 2 * k + 1;
-            if l >= n {
+            let first = ARITY * k + 1;
+            if first >= n {
                 break;
             }
-            let r = l + 1;
-            let c = if r < n && self.less(self.heap[r], self.heap[l]) {
-                r
-            } else {
-                l
-            };
+            let mut c = first;
+            for m in first + 1..(first + ARITY).min(n) {
+                if self.less(self.heap[m], self.heap[c]) {
+                    c = m;
+                }
+            }
             let q = self.heap[c];
-            if !self.less(q, p) {
+            if !self.less(q, s) {
                 break;
             }
-            self.heap[k] = q;
-            self.pos[q as usize] = k as u32;
+            self.place(k, q);
             k = c;
         }
-        self.heap[k] = p;
-        self.pos[p as usize] = k as u32;
+        self.place(k, s);
     }
 
     #[inline]
@@ -236,6 +249,7 @@ impl EarliestEventQueue {
         let old = self.entry[p];
         self.entry[p] = e;
         let k = self.pos[p] as usize;
+        self.heap[k].time = e.time;
         if e < old {
             self.sift_up(k);
         } else {
@@ -254,9 +268,14 @@ impl<M: Model> Scheduler<M> for EarliestEventQueue {
     fn rebuild(&mut self, model: &M) {
         let n = model.len();
         self.entry = (0..n).map(|p| Self::earliest(model, p)).collect();
-        self.heap = (0..n as u32).collect();
+        self.heap = (0..n)
+            .map(|p| Slot {
+                time: self.entry[p].time,
+                p: p as u32,
+            })
+            .collect();
         self.pos = (0..n as u32).collect();
-        for k in (0..n / 2).rev() {
+        for k in (0..n.div_ceil(ARITY)).rev() {
             self.sift_down(k);
         }
     }
@@ -264,7 +283,7 @@ impl<M: Model> Scheduler<M> for EarliestEventQueue {
     #[inline]
     fn next(&mut self, model: &M, horizon: f64) -> Option<Event> {
         loop {
-            let p = *self.heap.first()? as usize;
+            let p = self.heap.first()?.p as usize;
             let e = self.entry[p];
             if e.time == f64::INFINITY {
                 return None;
