@@ -3,8 +3,8 @@
 
 use edmd_1d::{Chain, End, Ends, Scene};
 use edmd_core::{
-    AllPairs, Constant, EarliestEventQueue, Elastic, EventHeap, EventRecord, Model, Restitution,
-    Scheduler, Simulation, Stop,
+    AllPairs, CalendarQueue, Constant, EarliestEventQueue, Elastic, EventHeap, EventRecord, Model,
+    Restitution, Scheduler, Simulation, Stop,
 };
 
 const OPEN: Ends = Ends::Line {
@@ -167,6 +167,8 @@ fn priority_queues_and_all_pairs_scan_give_identical_event_sequences() {
         let a = sequence(&p, EventHeap::new(), e);
         let b = sequence(&p, AllPairs, e);
         let c = sequence(&p, EarliestEventQueue::new(), e);
+        let d = sequence(&p, CalendarQueue::new(), e);
+        assert_eq!(d, b, "seed {seed}: calendar queue vs all-pairs");
         assert!(a.len() > 100, "seed {seed}: only {} events", a.len());
         assert_eq!(a, b, "seed {seed}: heap vs all-pairs");
         assert_eq!(c, b, "seed {seed}: earliest-event queue vs all-pairs");

@@ -79,6 +79,7 @@
 //! assert_eq!(sim.counts().pair, 1000);
 //! ```
 
+pub mod calendar;
 pub mod error;
 pub mod event;
 pub mod init;
@@ -95,6 +96,7 @@ pub mod sim;
 pub mod stats;
 pub mod vector;
 
+pub use calendar::CalendarQueue;
 pub use error::{EdmdError, Result};
 pub use event::{Event, EventKind};
 pub use model::{Model, Outcome};

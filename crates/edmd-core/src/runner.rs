@@ -2,6 +2,7 @@
 //! Engines implement [`Engine`] (what only they know: shapes of the state, geometry-dependent
 //! observables); [`run`] does the rest, generically, so every engine gets the same summary keys.
 
+use crate::calendar::CalendarQueue;
 use crate::error::Result;
 use crate::io::AtomicFile;
 use crate::model::Model;
@@ -94,6 +95,7 @@ pub fn run<M: Engine>(model: M, opts: &RunOptions) -> Result<RunOutput> {
     match opts.scheduler {
         SchedulerKind::Queue => with_scheduler(model, EarliestEventQueue::new(), opts),
         SchedulerKind::Heap => with_scheduler(model, EventHeap::new(), opts),
+        SchedulerKind::Calendar => with_scheduler(model, CalendarQueue::new(), opts),
         SchedulerKind::AllPairs => with_scheduler(model, AllPairs, opts),
     }
 }

@@ -100,6 +100,8 @@ pub enum SchedulerKind {
     Queue,
     /// Every predicted event in a binary heap with lazy deletion (O(log N) per event).
     Heap,
+    /// One pending event per particle in an O(1) calendar queue (Paul 2007).
+    Calendar,
     /// Reference scan of all pairs every step (O(N²) per event).
     AllPairs,
 }
