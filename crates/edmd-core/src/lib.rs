@@ -79,6 +79,7 @@
 //! assert_eq!(sim.counts().pair, 1000);
 //! ```
 
+pub mod calendar;
 pub mod error;
 pub mod event;
 pub mod init;
@@ -95,12 +96,13 @@ pub mod sim;
 pub mod stats;
 pub mod vector;
 
+pub use calendar::CalendarQueue;
 pub use error::{EdmdError, Result};
 pub use event::{Event, EventKind};
 pub use model::{Model, Outcome};
 pub use observe::{EventRecord, Observer, PairCollision, Sum, Tally, WallCollision};
 pub use particle::Particle;
 pub use rule::{CollisionRule, Constant, Elastic, Restitution, SpeedThreshold, TcModel};
-pub use scheduler::{AllPairs, EventHeap, Scheduler};
+pub use scheduler::{AllPairs, EarliestEventQueue, EventHeap, Scheduler};
 pub use sim::{CollapseInfo, Counts, Limits, Simulation, Status, Stop};
 pub use vector::Vector;

@@ -2,12 +2,13 @@
 //! Engines implement [`Engine`] (what only they know: shapes of the state, geometry-dependent
 //! observables); [`run`] does the rest, generically, so every engine gets the same summary keys.
 
+use crate::calendar::CalendarQueue;
 use crate::error::Result;
 use crate::io::AtomicFile;
 use crate::model::Model;
 use crate::observe::{Observer, PairCollision, Tally, WallCollision};
 use crate::scene::SchedulerKind;
-use crate::scheduler::{AllPairs, EventHeap, Scheduler};
+use crate::scheduler::{AllPairs, EarliestEventQueue, EventHeap, Scheduler};
 use crate::sim::{Counts, Limits, Simulation, Status, Stop};
 use serde_json::{json, Map, Value};
 use std::io::Write;
@@ -92,7 +93,9 @@ impl Observer for CsvLog {
 /// Runs `model` as `opts` says and assembles the summary.
 pub fn run<M: Engine>(model: M, opts: &RunOptions) -> Result<RunOutput> {
     match opts.scheduler {
-        SchedulerKind::Queue => with_scheduler(model, EventHeap::new(), opts),
+        SchedulerKind::Queue => with_scheduler(model, EarliestEventQueue::new(), opts),
+        SchedulerKind::Heap => with_scheduler(model, EventHeap::new(), opts),
+        SchedulerKind::Calendar => with_scheduler(model, CalendarQueue::new(), opts),
         SchedulerKind::AllPairs => with_scheduler(model, AllPairs, opts),
     }
 }
