@@ -6,17 +6,34 @@
 mod common;
 
 use edmd_2d::{Boundary, Discs, Domain, System};
-use edmd_core::{AllPairs, Elastic, EventHeap, EventRecord, Simulation, Stop};
+use edmd_core::{
+    AllPairs, CalendarQueue, EarliestEventQueue, Elastic, EventHeap, EventRecord, Scheduler,
+    Simulation, Stop,
+};
 
 type Record = Vec<(u64, bool, usize, usize)>;
 
+fn bits(r: EventRecord) -> Record {
+    r.events
+        .into_iter()
+        .map(|(t, p, i, j)| (t.to_bits(), p, i, j))
+        .collect()
+}
+
+/// The collision sequence under scheduler `S`.
+fn run_with<S: Scheduler<Discs<Elastic>>>(s: &System, scheduler: S, collisions: u64) -> Record {
+    let mut sim = Simulation::new(
+        Discs::new(s, Elastic).unwrap(),
+        scheduler,
+        EventRecord::default(),
+        0.0,
+    )
+    .with_rebase_every(u64::MAX);
+    sim.run(Stop::Collisions(collisions));
+    bits(sim.observer)
+}
+
 fn sequences(s: &System, collisions: u64) -> (Record, Record) {
-    let bits = |r: EventRecord| -> Record {
-        r.events
-            .into_iter()
-            .map(|(t, p, i, j)| (t.to_bits(), p, i, j))
-            .collect()
-    };
     let mut q = Simulation::new(
         Discs::new(s, Elastic).unwrap(),
         EventHeap::new(),
@@ -49,6 +66,11 @@ fn assert_identical(s: &System, what: &str) {
         "{what}: sequences differ at collision {first:?}"
     );
     assert_eq!(q, a);
+    // The one-event-per-disc queues of edmd-core see the same collisions.
+    let e = run_with(s, EarliestEventQueue::new(), 10_000);
+    assert!(e == a, "{what}: earliest-event queue differs");
+    let c = run_with(s, CalendarQueue::new(), 10_000);
+    assert!(c == a, "{what}: calendar queue differs");
 }
 
 #[test]
