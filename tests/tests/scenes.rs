@@ -15,16 +15,17 @@ fn scenes() -> Vec<std::path::PathBuf> {
 }
 
 #[test]
-fn every_shipped_one_dimensional_scene_runs_to_completion() {
+fn every_shipped_scene_runs_to_completion() {
     let mut ran = 0;
     for path in scenes() {
         let text = std::fs::read_to_string(&path).expect("readable");
         let v: serde_json::Value = serde_json::from_str(&text).expect("valid JSON");
-        if v["dimension"] != 1 {
-            continue;
+        let out = match v["dimension"].as_u64() {
+            Some(1) => edmd_1d::run_scene(&text, None),
+            Some(2) => edmd_2d::run_scene(&text, None),
+            d => panic!("{}: dimension {d:?}", path.display()),
         }
-        let out =
-            edmd_1d::run_scene(&text, None).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
         assert_eq!(
             out.status,
             edmd_core::Status::Completed,
@@ -33,7 +34,7 @@ fn every_shipped_one_dimensional_scene_runs_to_completion() {
         );
         ran += 1;
     }
-    assert!(ran >= 2, "chain-box and chain-wall at least");
+    assert!(ran >= 3, "chain-box, chain-wall and fig1 at least");
 }
 
 #[test]

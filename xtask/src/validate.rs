@@ -6,6 +6,7 @@
 //! approximation; exact cases use the rounding bound stated in the row.
 
 mod one_d;
+mod two_d;
 
 use crate::plot::Plot;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
@@ -82,6 +83,15 @@ fn cases() -> Vec<Case> {
             "1D effective restitution, exact cases",
             one_d::restitution_exact,
         ),
+        (
+            "2D equation of state and collision rate",
+            two_d::equation_of_state,
+        ),
+        ("2D speed distribution", two_d::speed_distribution),
+        ("2D Haff's law", two_d::haff),
+        ("2D virial identity with walls", two_d::virial_identity),
+        ("2D schedulers agree", two_d::schedulers),
+        ("2D Fig. 1 scene", two_d::fig1),
     ]
 }
 

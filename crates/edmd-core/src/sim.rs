@@ -2,7 +2,7 @@
 
 use crate::error::EdmdError;
 use crate::event::{Event, EventKind};
-use crate::model::Model;
+use crate::model::{Model, Outcome};
 use crate::observe::Observer;
 use crate::scheduler::Scheduler;
 use std::fmt;
@@ -172,7 +172,9 @@ impl CollapseDetector {
 /// A simulation: a model, a scheduler and an observer, advanced event by event.
 ///
 /// Time is kept as `origin + now`: `now` is the time on the current origin, which is what the
-/// particles' clocks and the events use. Every `rebase_every` events all particles are brought
+/// particles' clocks and the events use. Every `rebase_every` events (collisions and periodic
+/// wraps; cell crossings do not count, so every scheduler moves the origin at the same
+/// collision) all particles are brought
 /// to `now` and the origin moves there, so event times stay small and keep their digits however
 /// long the run (absolute times of 10¹² lose nothing); the origin itself is a compensated sum.
 pub struct Simulation<M, S, O> {
@@ -193,7 +195,9 @@ pub struct Simulation<M, S, O> {
 
 impl<M: Model, S: Scheduler<M>, O: Observer> Simulation<M, S, O> {
     /// Builds the simulation at absolute time `start` and predicts the first events. The model's
-    /// clocks are on the origin `start` (a fresh model has all clocks at 0).
+    /// clocks are on the origin `start` (a fresh model has all clocks at 0). To hand a model on
+    /// from an earlier simulation, call [`Simulation::rebase`] on that one first, so that its
+    /// clocks are at 0 on the new origin (otherwise the new tallies count the old run's time).
     pub fn new(model: M, mut scheduler: S, observer: O, start: f64) -> Self {
         scheduler.rebuild(&model);
         let n = model.len();
@@ -267,6 +271,11 @@ impl<M: Model, S: Scheduler<M>, O: Observer> Simulation<M, S, O> {
         self.observer.advance(self.now, ev.time);
         self.now = ev.time;
         let outcome = self.model.execute(&ev, &mut self.observer);
+        // Cell crossings exist only where there is a cell list: counting them would move the
+        // origin at different collisions under different schedulers.
+        if !matches!(outcome, Outcome::Regrouped(_)) {
+            self.since_rebase += 1;
+        }
         self.scheduler.update(&self.model, outcome);
         self.counts.events += 1;
         match ev.kind {
@@ -274,7 +283,6 @@ impl<M: Model, S: Scheduler<M>, O: Observer> Simulation<M, S, O> {
             EventKind::Wall => self.counts.wall += 1,
             EventKind::Crossing => self.counts.crossings += 1,
         }
-        self.since_rebase += 1;
         if self.since_rebase >= self.rebase_every {
             self.rebase();
         }

@@ -35,7 +35,12 @@ fn fluid(n: usize, phi: f64, seed: u64) -> Result<Prepared, String> {
 fn simulation<R: CollisionRule>(p: &Prepared, rule: R) -> Result<Sim<R>, String> {
     let discs = p.discs(rule).map_err(|e| e.to_string())?;
     let tally = Tally::new(discs.kinetic_energy(), 4);
-    Ok(Simulation::new(discs, EarliestEventQueue::new(), tally, 0.0))
+    Ok(Simulation::new(
+        discs,
+        EarliestEventQueue::new(),
+        tally,
+        0.0,
+    ))
 }
 
 /// Kolafa & Rottner (2006) hard-disc equation of state.
@@ -83,7 +88,12 @@ struct Blocks {
 }
 
 /// Runs `blocks` blocks of `per_block` collisions on an equilibrated fluid.
-fn measure(p: &Prepared, equilibrate: u64, blocks: usize, per_block: u64) -> Result<Blocks, String> {
+fn measure(
+    p: &Prepared,
+    equilibrate: u64,
+    blocks: usize,
+    per_block: u64,
+) -> Result<Blocks, String> {
     let mut sim = simulation(p, Elastic)?;
     let n = sim.model.len() as f64;
     let sigma = 2.0 * sim.model.radius();
@@ -155,7 +165,13 @@ pub fn equation_of_state(quick: bool, report: &mut Report) -> Result<(), String>
         let (w, we) = mean_and_error(&b.omega);
         let density = n as f64 / (n as f64 * PI * 0.25 / phi);
         let enskog = 2.0 * density * 1.0 * henderson_contact(phi) * (PI * b.temperature).sqrt();
-        let accuracy = if phi <= 0.5 { 0.005 } else if phi <= 0.6 { 0.012 } else { 0.05 };
+        let accuracy = if phi <= 0.5 {
+            0.005
+        } else if phi <= 0.6 {
+            0.012
+        } else {
+            0.05
+        };
         report.rows.push(Row {
             case: case.clone(),
             observable: "collision rate ω".into(),
@@ -187,7 +203,11 @@ pub fn equation_of_state(quick: bool, report: &mut Report) -> Result<(), String>
     let n = if quick { 400 } else { 1024 };
     let p = fluid(n, phi, 5)?;
     let kr = kolafa_rottner(phi);
-    let lengths: &[u64] = if quick { &[20, 80, 320] } else { &[20, 80, 320, 1280, 5120] };
+    let lengths: &[u64] = if quick {
+        &[20, 80, 320]
+    } else {
+        &[20, 80, 320, 1280, 5120]
+    };
     let mut pts = Vec::new();
     let mut errs = Vec::new();
     let mut rate_pts = Vec::new();
@@ -198,7 +218,8 @@ pub fn equation_of_state(quick: bool, report: &mut Report) -> Result<(), String>
         pts.push((b.seconds, (z - kr).abs() / kr));
         errs.push((b.seconds, ze / kr));
         let (w, we) = mean_and_error(&b.omega);
-        let wref = 2.0 * (phi / (PI * 0.25)) * ((kr - 1.0) / (2.0 * phi)) * (PI * b.temperature).sqrt();
+        let wref =
+            2.0 * (phi / (PI * 0.25)) * ((kr - 1.0) / (2.0 * phi)) * (PI * b.temperature).sqrt();
         rate_pts.push((b.seconds, (w - wref).abs() / wref));
         rate_errs.push((b.seconds, we / wref));
     }
@@ -265,7 +286,9 @@ pub fn speed_distribution(quick: bool, report: &mut Report) -> Result<(), String
         .enumerate()
         .map(|(k, &v)| {
             let f = cdf(v);
-            (f - k as f64 / n as f64).abs().max((f - (k + 1) as f64 / n as f64).abs())
+            (f - k as f64 / n as f64)
+                .abs()
+                .max((f - (k + 1) as f64 / n as f64).abs())
         })
         .fold(0.0, f64::max);
     report.rows.push(Row {
@@ -303,7 +326,10 @@ pub fn haff(quick: bool, report: &mut Report) -> Result<(), String> {
     let e = 0.9;
     let tau_end = 10.0;
     let rest = Restitution::new("e", e).map_err(|x| x.to_string())?;
-    let rule = Constant { pair: rest, wall: rest };
+    let rule = Constant {
+        pair: rest,
+        wall: rest,
+    };
     let mut slopes = Vec::new();
     let mut ratios = Vec::new();
     let mut curve: Vec<(f64, f64)> = Vec::new();
@@ -370,7 +396,10 @@ pub fn haff(quick: bool, report: &mut Report) -> Result<(), String> {
         collisions: 0,
         seconds: 0.0,
     });
-    let exact_curve: Vec<(f64, f64)> = curve.iter().map(|&(tau, _)| (tau, (exact * tau).exp())).collect();
+    let exact_curve: Vec<(f64, f64)> = curve
+        .iter()
+        .map(|&(tau, _)| (tau, (exact * tau).exp()))
+        .collect();
     report.figures.push((
         "validate-haff".into(),
         "Haff's law: temperature against collisions per disc (one seed)".into(),
@@ -494,8 +523,12 @@ pub fn fig1(quick: bool, report: &mut Report) -> Result<(), String> {
     let text = std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
     let (out, secs) = timed(|| edmd_2d::run_scene(&text, None));
     let out = out.map_err(|e| e.to_string())?;
-    let e0 = out.summary["kinetic_energy_initial"].as_f64().unwrap_or(f64::NAN);
-    let e1 = out.summary["kinetic_energy_final"].as_f64().unwrap_or(f64::NAN);
+    let e0 = out.summary["kinetic_energy_initial"]
+        .as_f64()
+        .unwrap_or(f64::NAN);
+    let e1 = out.summary["kinetic_energy_final"]
+        .as_f64()
+        .unwrap_or(f64::NAN);
     report.rows.push(Row {
         case: "Fig. 1: N = 20, d = 2, walled box L = 30".into(),
         observable: "relative energy drift".into(),
@@ -508,7 +541,8 @@ pub fn fig1(quick: bool, report: &mut Report) -> Result<(), String> {
         collisions: out.counts.collisions(),
         seconds: secs,
     });
-    let png = edmd_2d::render(&text, None, edmd_2d::Format::Png, true).map_err(|e| e.to_string())?;
+    let png =
+        edmd_2d::render(&text, None, edmd_2d::Format::Png, true).map_err(|e| e.to_string())?;
     let dir = if quick {
         crate::root().join("target/validate/figures")
     } else {
