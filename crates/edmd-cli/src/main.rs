@@ -134,6 +134,7 @@ fn run(args: &[String]) -> Result<ExitCode, Failure> {
     let (text, dim) = read_scene(&a.scene)?;
     let out = match dim {
         1 => edmd_1d::run_scene(&text, a.events.clone())?,
+        2 => edmd_2d::run_scene(&text, a.events.clone())?,
         d => {
             return Err(Failure::Input(EdmdError::scene(
                 "dimension",
