@@ -91,6 +91,7 @@ fn cases() -> Vec<Case> {
         ("2D Haff's law", two_d::haff),
         ("2D virial identity with walls", two_d::virial_identity),
         ("2D schedulers agree", two_d::schedulers),
+        ("2D scheduler cost against accuracy", two_d::scheduler_cost),
         ("2D Fig. 1 scene", two_d::fig1),
     ]
 }

@@ -552,3 +552,69 @@ pub fn fig1(quick: bool, report: &mut Report) -> Result<(), String> {
     edmd_core::io::write_atomic(&dir.join("fig1.png"), &png).map_err(|e| e.to_string())?;
     Ok(())
 }
+
+/// The accuracy–speed trade of the scheduler: the same estimator (Z at φ = 0.3, N = 256) run
+/// to increasing lengths with the queue and with the O(N²) all-pairs scan. Both produce the
+/// same collisions, so the errors agree; only the seconds differ.
+pub fn scheduler_cost(quick: bool, report: &mut Report) -> Result<(), String> {
+    let n = 256;
+    let phi = 0.3;
+    let p = fluid(n, phi, 21)?;
+    let kr = kolafa_rottner(phi);
+    let lengths: &[u64] = if quick {
+        &[10, 40]
+    } else {
+        &[10, 40, 160, 640]
+    };
+    let mut series = Vec::new();
+    for all_pairs in [false, true] {
+        let mut pts = Vec::new();
+        for &per_disc in lengths {
+            if all_pairs && per_disc > if quick { 10 } else { 160 } {
+                break;
+            }
+            let discs = p.discs(Elastic).map_err(|e| e.to_string())?;
+            let tally = Tally::new(discs.kinetic_energy(), 4);
+            let k = per_disc * n as u64;
+            let (z, secs) = if all_pairs {
+                let mut sim = Simulation::new(discs, AllPairs, tally, 0.0);
+                timed(|| {
+                    sim.run(Stop::Collisions(k));
+                    compressibility(&sim.observer, n)
+                })
+            } else {
+                let mut sim = Simulation::new(discs, EarliestEventQueue::new(), tally, 0.0);
+                timed(|| {
+                    sim.run(Stop::Collisions(k));
+                    compressibility(&sim.observer, n)
+                })
+            };
+            pts.push((secs, (z - kr).abs() / kr));
+        }
+        let name = if all_pairs {
+            "all-pairs scan (O(N²) per event)"
+        } else {
+            "earliest-event queue with cell list"
+        };
+        series.push(Series::new(name, pts, Style::LinePoints));
+    }
+    report.figures.push((
+        "validate-scheduler-cost".into(),
+        format!("Same estimator, two schedulers (Z at φ = {phi}, N = {n}): error against run time"),
+        Plot {
+            title: format!("Z at φ = {phi}, N = {n}: identical collisions, different cost"),
+            xlabel: "wall-clock seconds".into(),
+            ylabel: "relative error against Kolafa–Rottner".into(),
+            logx: true,
+            logy: true,
+            series,
+        },
+    ));
+    Ok(())
+}
+
+fn compressibility(t: &Tally, n: usize) -> f64 {
+    let k = t.mean_kinetic();
+    let temperature = k / (n as f64 - 1.0);
+    1.0 + t.pair_virial.value() / (2.0 * t.elapsed.value() * n as f64 * temperature)
+}
