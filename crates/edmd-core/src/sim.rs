@@ -104,30 +104,92 @@ impl Counts {
     }
 }
 
-/// Watches the event rate. Over consecutive windows of `window` events it compares the time each
-/// window spanned: a window that spans no resolvable time (≤ 64 ulp of the clock), or a window
-/// 10¹² times shorter than the one before, means collision intervals are shrinking geometrically —
-/// inelastic collapse — and the run would otherwise never get past that instant.
+/// Watches the event rate, in two ways.
+///
+/// - Over consecutive windows of `window` = max(8N, 1024) events it compares the time each window
+///   spanned: a window 10¹² times shorter than the one before means collision intervals are
+///   shrinking geometrically — inelastic collapse — and the run would otherwise never get past
+///   that instant. Windows that span no resolvable time (≤ 64 ulp of the clock) are counted,
+///   and `zero_limit` = N(N + 1)/2 + N such events in a row (at least one window, at most
+///   2²⁴) mean time has stopped: that many is more than any legitimate cascade of simultaneous
+///   events (an elastic column of N beads in contact hitting a wall carries out N(N + 1)/2
+///   collisions at one instant), so only a collapse or a box packed solid gets there.
+/// - Per particle it follows the intervals between its collisions. A run of at least [`STREAK`]
+///   strictly shrinking intervals whose last resolvable interval is 10⁶ times shorter than the
+///   first, followed by an interval the clock cannot resolve (≤ 64 ulp), is a geometric collapse
+///   that has run out of digits: without this check round-off would merge such a cluster (three
+///   free particles collapse in ~20 events, far fewer than a window) and the run would go on
+///   as if nothing had happened. Events that merely happen at the same instant (beads starting
+///   in contact) do not build a streak: an interval of zero after an interval of zero is not
+///   shrinking.
 #[derive(Debug, Clone)]
 struct CollapseDetector {
     window: u64,
     count: u64,
     start: f64,
     last_span: f64,
+    /// Events in consecutive windows that spanned no resolvable time.
+    frozen: u64,
+    zero_limit: u64,
     recent: [u32; 64],
     pos: usize,
+    /// Per particle: time of its last collision, the interval before it, how many intervals in a
+    /// row have shrunk, when that streak began and its first interval.
+    last: Vec<f64>,
+    interval: Vec<f64>,
+    streak: Vec<u32>,
+    streak_start: Vec<f64>,
+    streak_first: Vec<f64>,
 }
+
+/// Consecutive shrinking collision intervals of one particle, ending in an unresolvable one,
+/// that count as a collapse.
+const STREAK: u32 = 6;
 
 impl CollapseDetector {
     fn new(n: usize, now: f64) -> Self {
+        let window = (8 * n as u64).max(1024);
+        let n64 = n as u64;
         Self {
-            window: (8 * n as u64).max(1024),
+            window,
             count: 0,
             start: now,
             last_span: f64::INFINITY,
+            frozen: 0,
+            zero_limit: (n64.saturating_mul(n64 + 1) / 2 + n64).clamp(window, 1 << 24),
             recent: [u32::MAX; 64],
             pos: 0,
+            last: vec![f64::NEG_INFINITY; n],
+            interval: vec![f64::INFINITY; n],
+            streak: vec![0; n],
+            streak_start: vec![now; n],
+            streak_first: vec![f64::INFINITY; n],
         }
+    }
+
+    /// Updates particle `p`'s streak; returns the streak and the time it spanned if it ended
+    /// in an unresolvable interval (see the type's docs).
+    #[inline]
+    fn particle(&mut self, now: f64, p: usize) -> Option<(u64, f64)> {
+        let d = now - self.last[p];
+        let before = self.interval[p];
+        if d < before {
+            if self.streak[p] == 0 {
+                self.streak_start[p] = self.last[p];
+                self.streak_first[p] = d;
+            }
+            self.streak[p] += 1;
+        } else {
+            self.streak[p] = 0;
+        }
+        self.interval[p] = d;
+        self.last[p] = now;
+        let unresolved = d <= 64.0 * f64::EPSILON * now.abs();
+        (unresolved
+            && self.streak[p] >= STREAK
+            && before > 0.0
+            && before <= 1e-6 * self.streak_first[p])
+            .then(|| (u64::from(self.streak[p]), now - self.streak_start[p]))
     }
 
     #[inline]
@@ -139,17 +201,31 @@ impl CollapseDetector {
             u32::MAX
         };
         self.pos = (self.pos + 2) & 63;
+        if e.kind != EventKind::Crossing {
+            let a = self.particle(now, e.i as usize);
+            let b = if e.kind == EventKind::Pair {
+                self.particle(now, e.j as usize)
+            } else {
+                None
+            };
+            if let Some(hit) = a.or(b) {
+                return Some(hit);
+            }
+        }
         self.count += 1;
         if self.count < self.window {
             return None;
         }
         let span = now - self.start;
-        let stalled = span <= 64.0 * f64::EPSILON * now.abs()
-            || (self.last_span.is_finite() && span < 1e-12 * self.last_span);
+        let frozen = span <= 64.0 * f64::EPSILON * now.abs();
+        self.frozen = if frozen { self.frozen + self.window } else { 0 };
+        let shrunk = !frozen && self.last_span.is_finite() && span < 1e-12 * self.last_span;
+        let stalled = shrunk || self.frozen >= self.zero_limit;
         self.count = 0;
         self.start = now;
         self.last_span = span;
-        stalled.then_some((self.window, span))
+        let events = if shrunk { self.window } else { self.frozen };
+        stalled.then_some((events, span))
     }
 
     fn culprits(&self) -> Vec<usize> {
@@ -166,6 +242,9 @@ impl CollapseDetector {
 
     fn rebase(&mut self, shift: f64) {
         self.start -= shift;
+        for t in self.last.iter_mut().chain(self.streak_start.iter_mut()) {
+            *t -= shift;
+        }
     }
 }
 
