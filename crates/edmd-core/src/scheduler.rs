@@ -139,3 +139,180 @@ impl<M: Model> Scheduler<M> for AllPairs {
         "all-pairs"
     }
 }
+
+/// One pending event per particle — its earliest — in an indexed 4-ary heap of N entries
+/// (after Smallenburg's "single event" EDMD).
+///
+/// A particle's entry is never later than its earliest valid event: when it executes, both
+/// participants are predicted again; a pair event is kept only by the particle that predicted
+/// it, and the partner's own (now possibly later) entry surfaces as stale and is predicted again
+/// then. Every popped stale entry is replaced by its owner's fresh prediction, so the earliest
+/// valid event overall always reaches the front, and ties resolve by [`Event`]'s order: the
+/// sequence is the same as [`EventHeap`]'s. Memory is one event per particle.
+///
+/// The heap stores `(time, particle)` slots inline, four children to a node, so a sift touches
+/// one or two cache lines per level; the full event is consulted only to break exact time ties.
+#[derive(Debug, Clone, Default)]
+pub struct EarliestEventQueue {
+    entry: Vec<Event>,
+    heap: Vec<Slot>,
+    pos: Vec<u32>,
+}
+
+#[derive(Debug, Clone, Copy)]
+struct Slot {
+    time: f64,
+    p: u32,
+}
+
+const NEVER: Event = Event {
+    time: f64::INFINITY,
+    i: u32::MAX,
+    j: u32::MAX,
+    kind: EventKind::Crossing,
+    count_i: 0,
+    count_j: 0,
+};
+
+const ARITY: usize = 4;
+
+impl EarliestEventQueue {
+    /// An empty queue.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    #[inline]
+    fn earliest<M: Model>(model: &M, p: usize) -> Event {
+        let mut best = NEVER;
+        model.predict(p, &mut |e: Event| {
+            if e < best {
+                best = e;
+            }
+        });
+        best
+    }
+
+    #[inline]
+    fn less(&self, a: Slot, b: Slot) -> bool {
+        a.time < b.time || (a.time == b.time && self.entry[a.p as usize] < self.entry[b.p as usize])
+    }
+
+    #[inline]
+    fn place(&mut self, k: usize, s: Slot) {
+        self.heap[k] = s;
+        self.pos[s.p as usize] = k as u32;
+    }
+
+    #[inline]
+    fn sift_up(&mut self, mut k: usize) {
+        let s = self.heap[k];
+        while k > 0 {
+            let parent = (k - 1) / ARITY;
+            let q = self.heap[parent];
+            if !self.less(s, q) {
+                break;
+            }
+            self.place(k, q);
+            k = parent;
+        }
+        self.place(k, s);
+    }
+
+    #[inline]
+    fn sift_down(&mut self, mut k: usize) {
+        let n = self.heap.len();
+        let s = self.heap[k];
+        loop {
+            let first = ARITY * k + 1;
+            if first >= n {
+                break;
+            }
+            let mut c = first;
+            for m in first + 1..(first + ARITY).min(n) {
+                if self.less(self.heap[m], self.heap[c]) {
+                    c = m;
+                }
+            }
+            let q = self.heap[c];
+            if !self.less(q, s) {
+                break;
+            }
+            self.place(k, q);
+            k = c;
+        }
+        self.place(k, s);
+    }
+
+    #[inline]
+    fn set(&mut self, p: usize, e: Event) {
+        let old = self.entry[p];
+        self.entry[p] = e;
+        let k = self.pos[p] as usize;
+        self.heap[k].time = e.time;
+        if e < old {
+            self.sift_up(k);
+        } else {
+            self.sift_down(k);
+        }
+    }
+
+    #[inline]
+    fn refresh<M: Model>(&mut self, model: &M, p: usize) {
+        let e = Self::earliest(model, p);
+        self.set(p, e);
+    }
+}
+
+impl<M: Model> Scheduler<M> for EarliestEventQueue {
+    fn rebuild(&mut self, model: &M) {
+        let n = model.len();
+        self.entry = (0..n).map(|p| Self::earliest(model, p)).collect();
+        self.heap = (0..n)
+            .map(|p| Slot {
+                time: self.entry[p].time,
+                p: p as u32,
+            })
+            .collect();
+        self.pos = (0..n as u32).collect();
+        for k in (0..n.div_ceil(ARITY)).rev() {
+            self.sift_down(k);
+        }
+    }
+
+    #[inline]
+    fn next(&mut self, model: &M, horizon: f64) -> Option<Event> {
+        loop {
+            let p = self.heap.first()?.p as usize;
+            let e = self.entry[p];
+            if e.time == f64::INFINITY {
+                return None;
+            }
+            if !model.is_current(&e) {
+                self.refresh(model, p);
+                continue;
+            }
+            // The entry stays until `update` predicts its participants (the owner is one).
+            return (e.time <= horizon).then_some(e);
+        }
+    }
+
+    #[inline]
+    fn update(&mut self, model: &M, outcome: Outcome) {
+        match outcome {
+            Outcome::One(i) | Outcome::Regrouped(i) => self.refresh(model, i),
+            Outcome::Two(i, j) => {
+                self.refresh(model, i);
+                self.refresh(model, j);
+            }
+        }
+    }
+
+    fn pending(&self) -> usize {
+        self.entry.len()
+    }
+
+    fn name(&self) -> &'static str {
+        "earliest-event queue"
+    }
+}
