@@ -5,6 +5,8 @@
 //!   `docs/validation.md` with figures under `docs/figures/`.
 //! - `cargo xtask study restitution [--quick]`: the effective-restitution study of a chain
 //!   hitting a wall (`docs/restitution.md`).
+//! - `cargo xtask study numerics [--quick]`: 10⁸-collision runs and absolute times near 10¹²
+//!   (`docs/numerics-runs.md`, discussed in `docs/numerics.md`).
 
 // Shared by the validation cases and the studies; not every style is used by every job.
 #[allow(dead_code)]
@@ -15,7 +17,8 @@ mod validate;
 use std::process::ExitCode;
 
 const USAGE: &str = "usage: cargo xtask validate [--quick]
-       cargo xtask study restitution [--quick]";
+       cargo xtask study restitution [--quick]
+       cargo xtask study numerics [--quick]";
 
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
@@ -28,6 +31,7 @@ fn main() -> ExitCode {
     let result = match words.as_slice() {
         ["validate"] => validate::run(quick),
         ["study", "restitution"] => study::restitution(quick),
+        ["study", "numerics"] => study::numerics(quick),
         _ => {
             eprintln!("{USAGE}");
             return ExitCode::from(2);

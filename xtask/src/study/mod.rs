@@ -3,6 +3,8 @@
 //! runs and extreme inputs, `docs/numerics.md`).
 
 mod column;
+mod numerics;
 mod restitution;
 
+pub use numerics::numerics;
 pub use restitution::restitution;

@@ -13,7 +13,7 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 /// Safety cap on collisions for an unregularised run.
-const CAP_NONE: u64 = 50_000_000;
+const CAP_NONE: u64 = 5_000_000;
 /// Safety cap on collisions for a regularised run.
 const CAP_REG: u64 = 20_000_000;
 /// "Practically vanishes": e_eff below this (or a collapse).
@@ -48,7 +48,7 @@ impl Scan {
     fn first_vanish(&self) -> Option<usize> {
         self.runs
             .iter()
-            .find(|r| r.status == "collapse" || r.e_eff < VANISH)
+            .find(|r| r.status == "collapse" || (r.status == "completed" && r.e_eff < VANISH))
             .map(|r| r.n)
     }
     /// Largest N that completed (reached quiescence) below the sticking N.
@@ -71,7 +71,10 @@ fn scan(e: f64, ew: f64, n_max: usize) -> Scan {
     let clock = Instant::now();
     let mut runs = Vec::new();
     let mut sticks = None;
-    for n in 1..=n_max {
+    let mut n = 0;
+    while n < n_max {
+        // Every N up to 100, then steps of 2 % (the threshold is then known to 2 %).
+        n += if n < 100 { 1 } else { n.div_ceil(50) };
         let r = run(n, e, ew, Reg::None, CAP_NONE);
         let stop = r.status == "collapse" && !r.last_touched;
         runs.push(r);
@@ -157,16 +160,17 @@ pub fn restitution(quick: bool) -> Result<bool, String> {
     } else {
         &[0.5, 0.7, 0.8, 0.9, 0.95, 0.99]
     };
-    let extra_es: &[f64] = if quick {
-        &[]
-    } else {
-        &[0.6, 0.85, 0.93, 0.97, 0.98]
-    };
+    let extra_es: &[f64] = if quick { &[] } else { &[0.6, 0.85, 0.93, 0.97] };
 
     // 1. Unregularised scans: e_eff(N) and the collapse threshold.
     let mut scans = Vec::new();
     for &e in table_es.iter().chain(extra_es) {
-        for ew in [1.0, e] {
+        let ews: &[f64] = if table_es.contains(&e) {
+            &[1.0, e]
+        } else {
+            &[1.0]
+        };
+        for &ew in ews {
             let s = scan(e, ew, N_SCAN_MAX);
             println!(
                 "scan e = {e}, e_w = {ew}: {} runs, first collapse N = {}, e_eff < {VANISH:e} from N = {}, sticks from N = {} ({:.1} s)",
@@ -184,7 +188,7 @@ pub fn restitution(quick: bool) -> Result<bool, String> {
     );
     for s in scans.iter().filter(|s| table_es.contains(&s.e)) {
         for n in 1..=N_TABLE {
-            match s.runs.get(n - 1) {
+            match s.runs.iter().find(|r| r.n == n) {
                 Some(r) => {
                     let _ = writeln!(
                         csv,
@@ -207,7 +211,7 @@ pub fn restitution(quick: bool) -> Result<bool, String> {
                     );
                 }
                 None => {
-                    if let Some(n0) = s.sticks {
+                    if let Some(n0) = s.sticks.filter(|&n0| n > n0) {
                         let _ = writeln!(
                             csv,
                             "{},{},{},collapse,,,,,,,inferred from N={n0},",
@@ -592,7 +596,9 @@ fn document(d: &Doc) -> String {
          the last bead (the one farthest from the wall) untouched is reached identically by every\n\
          longer column — beads further out still move rigidly at −1 when it is detected — so the scan\n\
          stops there (\"sticks from\") and the table marks all larger N as collapse, inferred.\n\
-         Every run is capped at {CAP_NONE} collisions.\n"
+         N is scanned in steps of 1 up to 100 and in steps of 2 % beyond, so thresholds above 100\n\
+         are known to 2 %. Every run is capped at {CAP_NONE} collisions; a capped run (`cap`) is a\n\
+         near-collapse that had not become quiescent by then, and counts as neither.\n"
     );
     s.push_str("| e | e_w | e_eff < 10⁻³ from N | first collapse N_c | last N that completes | sticks from N | runs | capped | seconds |\n|---|---|---|---|---|---|---|---|---|\n");
     for sc in d.scans {
@@ -647,12 +653,12 @@ fn document(d: &Doc) -> String {
     for n in sel {
         let _ = write!(s, "| {n} |");
         for sc in &cols {
-            let cell = match sc.runs.get(n - 1) {
+            let cell = match sc.runs.iter().find(|r| r.n == n) {
                 Some(r) if r.status == "completed" => g(r.e_eff),
                 Some(r) if r.status == "collapse" => "C".into(),
                 Some(_) => "cap".into(),
-                None if sc.sticks.is_some() => "C".into(),
-                None => "—".into(),
+                None if sc.sticks.is_some_and(|n0| n > n0) => "C".into(),
+                None => "not run".into(),
             };
             let _ = write!(s, " {cell} |");
         }
@@ -731,7 +737,7 @@ fn document(d: &Doc) -> String {
                 |sc| match sc.runs.get(n - 1) {
                     Some(r) if r.status == "completed" => g(r.e_eff),
                     Some(r) => r.status.to_string(),
-                    None if sc.sticks.is_some() => "collapse".into(),
+                    None if sc.sticks.is_some_and(|n0| n > n0) => "collapse".into(),
                     None => "—".into(),
                 },
             );
