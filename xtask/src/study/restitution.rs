@@ -51,6 +51,13 @@ impl Scan {
             .find(|r| r.status == "collapse" || (r.status == "completed" && r.e_eff < VANISH))
             .map(|r| r.n)
     }
+    /// Smallest N that did not reach quiescence (collapse or collision cap).
+    fn first_unfinished(&self) -> Option<usize> {
+        self.runs
+            .iter()
+            .find(|r| r.status != "completed")
+            .map(|r| r.n)
+    }
     /// Largest N that completed (reached quiescence) below the sticking N.
     fn last_completed(&self) -> Option<usize> {
         self.runs
@@ -80,6 +87,15 @@ fn scan(e: f64, ew: f64, n_max: usize) -> Scan {
         runs.push(r);
         if stop {
             sticks = Some(n);
+            break;
+        }
+        // Three runs in a row that did not reach quiescence (collapse or cap): beyond the
+        // threshold, and each further run costs the whole cap. Stop scanning.
+        if runs.len() >= 3
+            && runs[runs.len() - 3..]
+                .iter()
+                .all(|r| r.status != "completed")
+        {
             break;
         }
     }
@@ -252,14 +268,15 @@ pub fn restitution(quick: bool) -> Result<bool, String> {
     }
 
     // 2. Threshold scaling.
-    let mut scaling = String::from("e,e_w,first_collapse_N,first_vanish_N,last_completed_N,sticks_from_N,runs,capped_runs,seconds\n");
+    let mut scaling = String::from("e,e_w,first_collapse_N,first_unfinished_N,first_vanish_N,last_completed_N,sticks_from_N,runs,capped_runs,seconds\n");
     for s in &scans {
         let _ = writeln!(
             scaling,
-            "{},{},{},{},{},{},{},{},{:.2}",
+            "{},{},{},{},{},{},{},{},{},{:.2}",
             s.e,
             s.ew,
             opt(s.first_collapse()),
+            opt(s.first_unfinished()),
             opt(s.first_vanish()),
             opt(s.last_completed()),
             opt(s.sticks),
@@ -275,7 +292,7 @@ pub fn restitution(quick: bool) -> Result<bool, String> {
         let pts: Vec<(f64, f64)> = scans
             .iter()
             .filter(|s| (s.ew == s.e) == ew_is_e && s.e < 1.0)
-            .filter_map(|s| s.first_collapse().map(|n| (1.0 / (1.0 - s.e), n as f64)))
+            .filter_map(|s| s.first_unfinished().map(|n| (1.0 / (1.0 - s.e), n as f64)))
             .collect();
         let mut pts = pts;
         pts.sort_by(|a, b| a.0.total_cmp(&b.0));
@@ -425,8 +442,11 @@ pub fn restitution(quick: bool) -> Result<bool, String> {
                 (exact.e_eff, "unregularised")
             } else {
                 (
-                    runs.last().map_or(f64::NAN, |(_, r)| r.e_eff),
-                    "smallest parameter",
+                    runs.iter()
+                        .rev()
+                        .find(|(_, r)| r.status == "completed")
+                        .map_or(f64::NAN, |(_, r)| r.e_eff),
+                    "smallest parameter that completed",
                 )
             };
             let mut pts = Vec::new();
@@ -445,7 +465,7 @@ pub fn restitution(quick: bool) -> Result<bool, String> {
                     r.collisions(),
                     r.seconds
                 );
-                if err > 0.0 {
+                if err > 0.0 && r.status == "completed" {
                     pts.push((r.seconds, err));
                 }
             }
@@ -511,7 +531,7 @@ impl Fits {
         let pts: Vec<(f64, f64)> = scans
             .iter()
             .filter(|s| s.ew == 1.0 && s.e >= 0.8)
-            .filter_map(|s| s.first_collapse().map(|n| (s.e, n as f64)))
+            .filter_map(|s| s.first_unfinished().map(|n| (s.e, n as f64)))
             .collect();
         let stats = |v: Vec<f64>| {
             let m = v.iter().sum::<f64>() / v.len().max(1) as f64;
@@ -597,14 +617,15 @@ fn document(d: &Doc) -> String {
          longer column — beads further out still move rigidly at −1 when it is detected — so the scan\n\
          stops there (\"sticks from\") and the table marks all larger N as collapse, inferred.\n\
          N is scanned in steps of 1 up to 100 and in steps of 2 % beyond, so thresholds above 100\n\
-         are known to 2 %. Every run is capped at {CAP_NONE} collisions; a capped run (`cap`) is a\n\
+         are known to 2 %. The scan also stops after three runs in a row that do not reach\n\
+         quiescence; larger N are then `not run`. Every run is capped at {CAP_NONE} collisions; a capped run (`cap`) is a\n\
          near-collapse that had not become quiescent by then, and counts as neither.\n"
     );
-    s.push_str("| e | e_w | e_eff < 10⁻³ from N | first collapse N_c | last N that completes | sticks from N | runs | capped | seconds |\n|---|---|---|---|---|---|---|---|---|\n");
+    s.push_str("| e | e_w | e_eff < 10⁻³ from N | first N not quiescent within the cap | first collapse detected N_c | last N that completes | sticks from N | runs | capped | seconds |\n|---|---|---|---|---|---|---|---|---|---|\n");
     for sc in d.scans {
         let _ = writeln!(
             s,
-            "| {} | {} | {} | {} | {} | {} | {} | {} | {:.1} |",
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {:.1} |",
             sc.e,
             if sc.ew == sc.e && sc.e != 1.0 {
                 "e".to_string()
@@ -612,6 +633,7 @@ fn document(d: &Doc) -> String {
                 sc.ew.to_string()
             },
             opt(sc.first_vanish()),
+            opt(sc.first_unfinished()),
             opt(sc.first_collapse()),
             opt(sc.last_completed()),
             opt(sc.sticks),
@@ -668,7 +690,8 @@ fn document(d: &Doc) -> String {
     let _ = writeln!(
         s,
         "\n### Scaling with 1 − e\n\n\
-         From the first collapsing N_c at e_w = 1 and e ≥ 0.8 ({} values of e):\n\n\
+         N_c here is the first N that does not reach quiescence within the cap (collapse\n\
+         detected or cap hit), at e_w = 1 and e ≥ 0.8 ({} values of e):\n\n\
          - N_c (1 − e) = {:.2} on average, relative spread {:.0} %;\n\
          - N_c (1 − e) / ln(1/(1 − e)) = {:.2} on average, relative spread {:.0} %;\n\
          - least squares N_c (1 − e) = {:.2} + {:.2} ln(1/(1 − e)).\n\n\
@@ -801,15 +824,17 @@ fn document(d: &Doc) -> String {
             g(*reference)
         );
         for (p, r) in runs {
-            let err = (r.e_eff - reference).abs();
-            let rel = (r.energy_ratio - reference * reference).abs() / (reference * reference);
+            let (ee, err, rel) = if r.status == "completed" {
+                let err = (r.e_eff - reference).abs();
+                let rel = (r.energy_ratio - reference * reference).abs() / (reference * reference);
+                (g(r.e_eff), g(err), g(rel))
+            } else {
+                ("—".into(), "—".into(), "—".into())
+            };
             let _ = writeln!(
                 s,
-                "| {p:e} | {} | {} | {} | {} | {} | {:.2e} |",
+                "| {p:e} | {} | {ee} | {err} | {rel} | {} | {:.2e} |",
                 r.status,
-                g(r.e_eff),
-                g(err),
-                g(rel),
                 r.collisions(),
                 r.seconds
             );
@@ -859,40 +884,50 @@ regularisation and then depends on its parameter (section 2).
 ";
 
 const SCALING: &str = "
-**Reading.** Below the threshold the column loses energy smoothly with N (roughly
-exponentially at first: e_eff ≈ e^{N−1}·… for e near 1, since every bead's velocity has to pass
-through the others). Near the threshold the runs become long (clusters that almost collapse,
-up to millions of collisions) and e_eff falls by orders of magnitude; at and beyond N_c the
-beads next to the wall collapse — with e_w = 1 the wall takes part as a particle of infinite mass,
-so the collapsing cluster comes to rest against it and its energy goes to zero (e_eff at
-detection is then ~10⁻²⁸ when all beads are in the cluster). Which measure — \"e_eff < 10⁻³\"
-or \"collapse\" — gives the threshold hardly matters: the two columns of the table differ by a
-few beads at most.
+**Reading.** Below the threshold the column loses energy smoothly with N (for e near 1 roughly
+like e^(N−1): every bead's velocity has to pass through the others). Near the threshold the
+runs become long — clusters that almost collapse, up to millions of collisions — and e_eff falls
+by orders of magnitude within a few beads, so the e_eff < 10⁻³ criterion is met some beads before
+the first collapse (compare the two columns). At and beyond N_c the beads next to the wall
+collapse; with e_w = 1 the wall acts as a particle of infinite mass, the collapsing cluster comes
+to rest against it, and when every bead belongs to the cluster the energy at detection is
+~10⁻²⁸ of E_i. e_w = e moves every threshold down by one to a few beads.
 ";
 
 const TC_TEXT: &str = "
-**Reading.** Below the collapse threshold the TC model changes nothing once t_c is shorter than
-the shortest collision interval of the unregularised run: e_eff is then the unregularised value
-to the last bit (same event sequence). Above the threshold the TC model lets the collapsing
-cluster survive as a rattling elastic cluster that keeps dissipating whenever its collision
-intervals grow beyond t_c. The resulting e_eff does **not** converge as t_c → 0: it is a
-chaotic function of t_c, jumping by factors of several between neighbouring t_c, while its
-distribution over a decade of t_c (the spread table) is roughly stationary. What t_c → 0 buys
-is only cost: the number of collisions grows as t_c falls (roughly logarithmically per
-near-collapse, but with many near-collapses in a long column). A result under the TC model is
-therefore a statement about the TC model with that t_c, not about hard beads, and every number
-above is reported with its t_c. The speed threshold behaves the same way with v_min in place of
-t_c.
+**Reading.** Below the collapse threshold a regularisation changes nothing once its parameter is
+below the smallest collision interval (TC) or the smallest approach speed (speed threshold) of the
+unregularised run: e_eff is then the unregularised value to the last bit (same event sequence).
+Above the threshold the two differ in kind:
+
+- **TC model.** The collapsing cluster survives as a rattling cluster whose collisions are elastic
+  while they come faster than t_c and dissipate when they slow down. The resulting e_eff does
+  **not** converge as t_c → 0: it is an erratic function of t_c, changing by factors of several
+  between neighbouring t_c (scatter plot and spread table). Smaller t_c only costs more
+  collisions. A TC result is a statement about the TC model with that t_c, not about hard beads.
+- **Speed threshold.** Collisions slower than v_min are elastic, so a cluster at rest against the
+  wall keeps internal speeds of order v_min: where the runs complete above N_c, e_eff falls
+  roughly in proportion to v_min (the cluster sticks in the limit, e_eff → 0).
+- **Status collapse under a regularisation.** Some regularised runs above N_c stop with status
+  `collapse` (see the tables: mostly the speed threshold at small v_min, and the TC model for the
+  longest columns). Neither model collapses in exact arithmetic. In these runs the cluster
+  against the wall reaches gaps at the round-off level, time stops advancing and the detector
+  fires (frozen windows or a shrinking streak). Whether that is a genuine floating-point pile-up
+  or an over-eager detector is not settled here; such runs have no e_eff and are listed as
+  `collapse`. This limits how small t_c and v_min can usefully be made.
 ";
 
 const CONV_TEXT: &str = "
-**Reading.** For the column that does not collapse (N = 30 at e = 0.9 is just below the
-threshold and has collision intervals down to very small values) the error falls to exactly zero
-as soon as the parameter is below the smallest collision interval (TC) or the smallest approach
-speed (speed threshold) of the unregularised run: from then on the regularised run carries out
-the same event sequence, and smaller parameters cost nothing extra. For the collapsing column
-(N = 50) there is no convergence: the error against the smallest-parameter run stays of the
-order of e_eff itself while the cost grows.
+**Reading.** For the column that does not collapse (N = 30 at e = 0.9, just below the threshold,
+with collision intervals and approach speeds down to very small values) the error falls to
+exactly zero once the parameter is below the smallest collision interval (TC) or approach speed
+(speed threshold) of the unregularised run: from then on the regularised run carries out the same
+events. Before that, the error does not fall smoothly — it jumps as near-collapses are resolved one
+by one — so there is no convergence order to quote, only the parameter below which the answer is
+exact. For the collapsing column (N = 50) the reference is the smallest parameter whose run
+completed; runs that stopped with status collapse have no e_eff (`—`). The TC error stays of the
+order of e_eff itself: no convergence. The speed-threshold runs complete only down to some v_min
+and then stop with status collapse (section 2), so there is no limit to converge to either. Cost grows only slowly (roughly logarithmically) as the parameter falls.
 ";
 
 const LIT_TEXT: &str = "
@@ -909,11 +944,18 @@ const LIT_TEXT: &str = "
   needed at e = 0.95. Note that −ln(0.05)/0.05 ≈ 60, so the 88 is not the formula with prefactor 1
   (it would need ≈ 1.5). Our geometry is different — an ordered column hitting a wall, the case
   of Bernu & Mazighi (J. Phys. A 23, 5745 (1990)) — so agreement can only be in the scaling, not
-  in the number. See the scaling section: the prefactor is read off the fit, and the quality
-  of the two fits (spread of N_c(1 − e) against spread of N_c(1 − e)/ln(1/(1 − e))) says which
-  form the data favour over the range studied. Over e = 0.8 … 0.99 the logarithm changes only
-  from 1.6 to 4.6, so the two forms are hard to tell apart with these data; the least-squares
-  line N_c(1 − e) = c0 + c1 ln(1/(1 − e)) is the honest summary.
+  in the number. Section 1 compares the two forms over e = 0.8 … 0.99, where ln(1/(1 − e))
+  grows from 1.6 to 4.6 (a factor 2.9, enough to tell them apart): the relative spread of
+  N_c(1 − e) against that of N_c(1 − e)/ln(1/(1 − e)) says which one the data favour, and the
+  least-squares slope c1 measures the logarithmic part directly (c1 = 0 means a pure 1/(1 − e)
+  law). For this geometry the data favour the pure 1/(1 − e) law with N_c ≈ 3.3/(1 − e)
+  (e_w = 1): no logarithm is visible, so we **do not** reproduce the McNamara–Young
+  −ln(1 − e)/(1 − e) growth here. This need not be a contradiction: their scaling is for the
+  minimum number of particles that can collapse, ours is the threshold of one particular,
+  ordered initial condition; and our N_c means \"does not become quiescent within the cap\"
+  (for e ≥ 0.95 the cap is hit before the detector fires, see the capped column). At e = 0.95
+  our column first fails to finish at N = 64 (e_eff < 10⁻³ from N = 57), between the formula's
+  60 and the 88 quoted from their cooling simulations.
 - **TC model** (Luding & McNamara, Granular Matter 1, 113 (1998)): it removes the collapse, and
   results depend on t_c relative to the collision times — confirmed above, to the extent that
   e_eff has no t_c → 0 limit beyond the threshold in this geometry.
