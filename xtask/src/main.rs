@@ -16,20 +16,21 @@ mod validate;
 
 use std::process::ExitCode;
 
-const USAGE: &str = "usage: cargo xtask validate [--quick]
+const USAGE: &str = "usage: cargo xtask validate [--quick] [--only=CASE-SUBSTRING]
        cargo xtask study restitution [--quick]
        cargo xtask study numerics [--quick]";
 
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let quick = args.iter().any(|a| a == "--quick");
+    let only = args.iter().find_map(|a| a.strip_prefix("--only="));
     let words: Vec<&str> = args
         .iter()
         .map(String::as_str)
         .filter(|a| !a.starts_with("--"))
         .collect();
     let result = match words.as_slice() {
-        ["validate"] => validate::run(quick),
+        ["validate"] => validate::run(quick, only),
         ["study", "restitution"] => study::restitution(quick),
         ["study", "numerics"] => study::numerics(quick),
         _ => {

@@ -97,8 +97,11 @@ fn cases() -> Vec<Case> {
 }
 
 /// Runs every case; returns whether all passed.
-pub fn run(quick: bool) -> Result<bool, String> {
-    let cases = cases();
+pub fn run(quick: bool, only: Option<&str>) -> Result<bool, String> {
+    let cases: Vec<Case> = cases()
+        .into_iter()
+        .filter(|(name, _)| only.is_none_or(|o| name.contains(o)))
+        .collect();
     let bar = ProgressBar::new(cases.len() as u64);
     if std::io::stdout().is_terminal() {
         bar.set_style(
@@ -138,7 +141,8 @@ pub fn run(quick: bool) -> Result<bool, String> {
     }))
     .map_err(|e| e.to_string())?;
     crate::write(&root.join("target/validate/report.json"), &json)?;
-    let (doc_dir, fig_dir, fig_rel) = if quick {
+    // A quick or partial run never overwrites the committed report of the full run.
+    let (doc_dir, fig_dir, fig_rel) = if quick || only.is_some() {
         (
             root.join("target/validate"),
             root.join("target/validate/figures"),

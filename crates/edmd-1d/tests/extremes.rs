@@ -327,11 +327,10 @@ fn a_bead_at_1e_minus_300_reaches_the_wall_at_1e300() {
 }
 
 #[test]
-#[ignore = "engine bug: closing_time returns an infinite time instead of None (docs/numerics.md)"]
 fn a_bead_too_slow_to_arrive_in_representable_time_never_collides() {
     // 1/1e-310 overflows: the contact lies beyond every representable time, so there is no
-    // event. The engine currently carries out a wall collision at t = inf and leaves the bead
-    // at x = NaN.
+    // event (regression: the engine once carried out a wall collision at t = inf and left the
+    // bead at x = NaN).
     let chain = Chain::new(&[1.0], &[-1e-310], 0.0, 1.0, 5.0, WALL_OPEN, Elastic);
     let mut sim = Simulation::new(chain, EventHeap::new(), (), 0.0);
     assert_eq!(sim.run(Stop::Quiescent), Status::Completed);

@@ -36,17 +36,20 @@ pub fn contact_time<V: Vector>(d: V, u: V, sigma: f64) -> Option<f64> {
     if disc < 0.0 {
         return None;
     }
-    Some(c / (-b + disc.sqrt()))
+    // A pair so slow that the time overflows never meets in representable time.
+    Some(c / (-b + disc.sqrt())).filter(|t| t.is_finite())
 }
 
 /// Time after which a gap `gap` (surface to surface, along a line) closes at speed `closing`
 /// (positive when approaching), or `None` if it never closes. No quadratic: on a line the order
 /// of particles never changes and the contact condition is linear. A gap made negative by
-/// round-off closes at once if approaching.
+/// round-off closes at once if approaching; a gap so large (or a speed so small) that the time
+/// overflows never closes in representable time.
 #[inline]
 pub fn closing_time(gap: f64, closing: f64) -> Option<f64> {
     if closing > 0.0 {
-        Some(if gap > 0.0 { gap / closing } else { 0.0 })
+        let t = if gap > 0.0 { gap / closing } else { 0.0 };
+        t.is_finite().then_some(t)
     } else {
         None
     }

@@ -51,6 +51,17 @@ pub trait Observer {
     /// The time origin moved forward by `shift`.
     #[inline]
     fn rebase(&mut self, _shift: f64) {}
+    /// Does the observer need the exact kinetic energy now? An observer that follows the
+    /// energy by adding up collisions' changes loses all its digits once the energy has fallen
+    /// far below where it started (a cooling gas); it asks here, and the loop then calls
+    /// [`Observer::set_kinetic`] with the energy computed from the velocities.
+    #[inline]
+    fn wants_kinetic(&self) -> bool {
+        false
+    }
+    /// The exact kinetic energy, on request.
+    #[inline]
+    fn set_kinetic(&mut self, _kinetic: f64) {}
 }
 
 impl Observer for () {}
@@ -75,6 +86,15 @@ impl<A: Observer, B: Observer> Observer for (A, B) {
     fn rebase(&mut self, shift: f64) {
         self.0.rebase(shift);
         self.1.rebase(shift);
+    }
+    #[inline]
+    fn wants_kinetic(&self) -> bool {
+        self.0.wants_kinetic() || self.1.wants_kinetic()
+    }
+    #[inline]
+    fn set_kinetic(&mut self, kinetic: f64) {
+        self.0.set_kinetic(kinetic);
+        self.1.set_kinetic(kinetic);
     }
 }
 
@@ -123,6 +143,8 @@ pub struct Tally {
     pub elapsed: Sum,
     /// Energy dissipated in collisions (≥ 0).
     pub dissipated: Sum,
+    /// The exact kinetic energy at the last resynchronisation.
+    reference: f64,
 }
 
 impl Tally {
@@ -130,6 +152,7 @@ impl Tally {
     pub fn new(kinetic: f64, walls: usize) -> Self {
         Self {
             kinetic,
+            reference: kinetic,
             wall_impulse: vec![Sum::default(); walls],
             ..Self::default()
         }
@@ -167,6 +190,17 @@ impl Observer for Tally {
         }
         self.kinetic += c.energy_change;
         self.dissipated.add(-c.energy_change);
+    }
+    /// Once the running energy has fallen below 10⁻³ of the last exact value, its absolute
+    /// round-off (ε times the energy it started from) would soon dominate: ask for the exact
+    /// value. At most a few hundred times however far a gas cools (10⁻³⁰⁰ is 100 requests).
+    #[inline]
+    fn wants_kinetic(&self) -> bool {
+        self.reference > 0.0 && self.kinetic < 1e-3 * self.reference
+    }
+    fn set_kinetic(&mut self, kinetic: f64) {
+        self.kinetic = kinetic;
+        self.reference = kinetic;
     }
 }
 

@@ -350,6 +350,10 @@ impl<M: Model, S: Scheduler<M>, O: Observer> Simulation<M, S, O> {
         self.observer.advance(self.now, ev.time);
         self.now = ev.time;
         let outcome = self.model.execute(&ev, &mut self.observer);
+        if self.observer.wants_kinetic() {
+            let k = self.model.kinetic_energy();
+            self.observer.set_kinetic(k);
+        }
         // Cell crossings exist only where there is a cell list: counting them would move the
         // origin at different collisions under different schedulers.
         if !matches!(outcome, Outcome::Regrouped(_)) {

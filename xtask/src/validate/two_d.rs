@@ -165,13 +165,17 @@ pub fn equation_of_state(quick: bool, report: &mut Report) -> Result<(), String>
         let (w, we) = mean_and_error(&b.omega);
         let density = n as f64 / (n as f64 * PI * 0.25 / phi);
         let enskog = 2.0 * density * 1.0 * henderson_contact(phi) * (PI * b.temperature).sqrt();
-        let accuracy = if phi <= 0.5 {
+        // Henderson's Z is good to 0.5 % up to φ = 0.5, 1.2 % at 0.6, 5 % at 0.68
+        // (literature.md); g(σ) = (Z − 1)/(2φ) then carries that error times Z/(Z − 1).
+        let z_accuracy = if phi <= 0.5 {
             0.005
         } else if phi <= 0.6 {
             0.012
         } else {
             0.05
         };
+        let hz = henderson(phi);
+        let accuracy = z_accuracy * hz / (hz - 1.0);
         report.rows.push(Row {
             case: case.clone(),
             observable: "collision rate ω".into(),
@@ -180,7 +184,11 @@ pub fn equation_of_state(quick: bool, report: &mut Report) -> Result<(), String>
             measured: w,
             stat_error: we,
             tolerance: 4.0 * we + accuracy * enskog,
-            tolerance_basis: format!("4 s.e. + Henderson's stated {:.1} %", 100.0 * accuracy),
+            tolerance_basis: format!(
+                "4 s.e. + Henderson's {:.1} % in Z, i.e. {:.1} % in g(σ)",
+                100.0 * z_accuracy,
+                100.0 * accuracy
+            ),
             collisions: 0,
             seconds: 0.0,
         });
@@ -437,9 +445,7 @@ pub fn virial_identity(quick: bool, report: &mut Report) -> Result<(), String> {
                 .sum()
         };
         let g0 = g(&sim);
-        let ((), secs) = timed(|| {
-            sim.run(Stop::Collisions(if e < 1.0 { k / 10 } else { k }));
-        });
+        let (_, secs) = timed(|| sim.run(Stop::Collisions(if e < 1.0 { k / 10 } else { k })));
         let g1 = g(&sim);
         let kin = 2.0 * sim.observer.kinetic_integral.value();
         let pv = sim.observer.pair_virial.value();
