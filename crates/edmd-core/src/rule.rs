@@ -47,6 +47,14 @@ pub trait CollisionRule {
     }
     /// A short description for reports, with every parameter that changes results.
     fn describe(&self) -> String;
+    /// The rule's per-particle history, if it keeps one (the TC model: each particle's last
+    /// collision time on the current origin, −∞ if none). Written into restart files.
+    fn history(&self) -> Option<&[f64]> {
+        None
+    }
+    /// Restores the history written by [`CollisionRule::history`] (a restart). Rules without
+    /// history ignore it.
+    fn set_history(&mut self, _history: &[f64]) {}
 }
 
 /// Every collision elastic. Zero-sized: costs nothing.
@@ -152,6 +160,14 @@ impl CollisionRule for TcModel {
             1.0
         } else {
             self.wall.get()
+        }
+    }
+    fn history(&self) -> Option<&[f64]> {
+        Some(&self.last)
+    }
+    fn set_history(&mut self, history: &[f64]) {
+        for (l, &h) in self.last.iter_mut().zip(history) {
+            *l = h;
         }
     }
     fn rebase(&mut self, shift: f64) {

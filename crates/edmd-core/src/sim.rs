@@ -254,6 +254,24 @@ impl<M: Model, S: Scheduler<M>, O: Observer> Simulation<M, S, O> {
         self.since_rebase = n;
     }
 
+    /// The current origin as its compensated pair `(high, low)`: `origin() == high + low`.
+    /// A bit-identical restart stores both parts.
+    pub fn origin_parts(&self) -> (f64, f64) {
+        self.origin
+    }
+
+    /// Puts a freshly built simulation back where an interrupted one stood: origin `(high,
+    /// low)` (see [`Simulation::origin_parts`]), time `now` on that origin (the model's clocks
+    /// are on it too) and the rebase phase. The queue built by [`Simulation::new`] stays valid:
+    /// predictions are pure functions of the model's state. The collapse detector restarts its
+    /// window at `now`.
+    pub fn resume(&mut self, origin: (f64, f64), now: f64, events_since_rebase: u64) {
+        self.origin = origin;
+        self.now = now;
+        self.since_rebase = events_since_rebase;
+        self.detector = CollapseDetector::new(self.model.len(), now);
+    }
+
     /// Carries out the next event if it happens no later than `horizon` (on the current origin).
     /// Returns it, or `None` if there is none that early.
     #[inline]
