@@ -90,6 +90,12 @@ impl<R: CollisionRule> Chain<R> {
         &self.beads
     }
 
+    /// Restores the collision rule's history (a restart).
+    pub fn with_history(mut self, history: &[f64]) -> Self {
+        self.rule.set_history(history);
+        self
+    }
+
     /// The collision rule.
     pub fn rule(&self) -> &R {
         &self.rule
@@ -306,6 +312,35 @@ impl<R: CollisionRule> Engine for Chain<R> {
 
     fn velocities_json(&self) -> Value {
         json!(self.velocities())
+    }
+
+    fn frame(&self, t: f64, f: &mut edmd_core::output::Frame) {
+        let n = self.beads.len();
+        let ring = self.ends == Ends::Periodic;
+        f.dimension = 1;
+        f.positions.clear();
+        f.velocities.clear();
+        f.positions.extend(self.beads.iter().map(|b| {
+            let x = b.position_at(t);
+            let x = if ring { x.rem_euclid(self.length) } else { x };
+            [x, 0.0, 0.0]
+        }));
+        f.velocities.extend(self.beads.iter().map(|b| [b.v, 0.0, 0.0]));
+        f.radii.clear();
+        f.radii.resize(n, self.radius);
+        f.box_lengths = [self.length, 1.0, 1.0];
+        f.periodic = [ring, false, false];
+    }
+
+    /// Each bead's position at its own clock, the clocks and the rule's history: everything a
+    /// bit-identical continuation needs.
+    fn state(&self, _now: f64) -> edmd_core::runner::EngineState {
+        edmd_core::runner::EngineState {
+            positions: json!(self.beads.iter().map(|b| b.r).collect::<Vec<_>>()),
+            velocities: json!(self.velocities()),
+            clocks: self.beads.iter().map(|b| b.t).collect(),
+            history: self.rule.history().map(<[f64]>::to_vec),
+        }
     }
 
     /// Packing fraction Nσ/L; the pressure (a force, in one dimension) from the wall impulses

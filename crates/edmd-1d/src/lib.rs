@@ -27,4 +27,4 @@ pub mod chain;
 pub mod scene;
 
 pub use chain::{Chain, End, Ends, LEFT, RIGHT};
-pub use scene::{run_scene, Scene};
+pub use scene::{run_scene, run_scene_with, Scene};

@@ -2,7 +2,8 @@
 
 use crate::chain::{Chain, End, Ends};
 use edmd_core::error::finite;
-use edmd_core::runner::{self, RunOptions, RunOutput};
+use edmd_core::output::{OutputSpec, RestartSpec};
+use edmd_core::runner::{self, Outputs, Request, RunOptions, RunOutput};
 use edmd_core::scene::{
     all_finite, from_json, CollapseSpec, RuleChoice, RuleVisitor, SchedulerKind, StopSpec,
 };
@@ -138,6 +139,13 @@ pub struct Scene {
     /// Absolute time of the initial state (default 0).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub time: Option<f64>,
+    /// What the run writes (trajectories, thermo log, restart files; see `docs/outputs.md`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub output: Option<OutputSpec>,
+    /// The unsynchronised state of a restart file (written by `edmd run`): `positions` are
+    /// then each bead's position at its own clock.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub restart: Option<RestartSpec>,
 }
 
 /// A scene checked and turned into numbers, ready to build a [`Chain`].
@@ -159,6 +167,8 @@ pub struct Prepared {
     pub rule: RuleChoice,
     /// How to run.
     pub options: RunOptions,
+    /// The restart state, if the scene is a restart file.
+    pub restart: Option<RestartSpec>,
 }
 
 impl Scene {
@@ -224,7 +234,15 @@ impl Scene {
         let start = finite(|| "time".into(), self.time.unwrap_or(0.0))?;
         let mut rng = edmd_core::init::rng(self.seed);
         let (positions, velocities) = self.initial_state(&mut rng, ends, radius, mass, length)?;
-        check_state(&positions, &velocities, ends, radius, length)?;
+        if let Some(o) = &self.output {
+            o.validate()?;
+        }
+        match &self.restart {
+            // Positions at different clocks need not be ordered: a restart file is checked for
+            // its shape, not for overlaps.
+            Some(r) => r.validate(positions.len())?,
+            None => check_state(&positions, &velocities, ends, radius, length)?,
+        }
         let n = positions.len();
         let rule = RuleChoice::new(
             self.restitution,
@@ -250,6 +268,7 @@ impl Scene {
             start_time: start,
             events_csv: None,
             rule: String::new(),
+            resume: self.restart.as_ref().map(RestartSpec::resume),
         };
         Ok(Prepared {
             positions,
@@ -260,6 +279,7 @@ impl Scene {
             length,
             rule,
             options,
+            restart: self.restart.clone(),
         })
     }
 
@@ -492,36 +512,48 @@ fn check_state(
     Ok(())
 }
 
-struct Build {
+struct Build<'a> {
     prepared: Prepared,
+    outputs: Outputs<'a>,
 }
 
-impl RuleVisitor for Build {
+impl RuleVisitor for Build<'_> {
     type Output = Result<RunOutput>;
     fn visit<R: CollisionRule + Clone + Send + 'static>(self, rule: R) -> Result<RunOutput> {
         let p = self.prepared;
-        let mut options = p.options;
+        let mut options = p.options.clone();
         options.rule = rule.describe();
-        let chain = Chain::new(
-            &p.positions,
-            &p.velocities,
-            p.radius,
-            p.mass,
-            p.length,
-            p.ends,
-            rule,
-        );
-        runner::run(chain, &options)
+        let mut chain = p.chain(rule);
+        if let Some(r) = &p.restart {
+            chain = chain.with_clocks(&r.clocks);
+            if let Some(h) = r.history_values() {
+                chain = chain.with_history(&h);
+            }
+        }
+        runner::run_with(chain, &options, self.outputs)
     }
 }
 
 /// Parses, checks, builds and runs a 1D scene; `events_csv` receives one row per collision.
 pub fn run_scene(text: &str, events_csv: Option<PathBuf>) -> Result<RunOutput> {
+    run_scene_with(
+        text,
+        Request {
+            events_csv,
+            ..Request::default()
+        },
+    )
+}
+
+/// Parses, checks, builds and runs a 1D scene with the outputs and overrides of `request`
+/// (the scene's own `"output"` key is read by the caller, which opens the files: see
+/// [`edmd_core::output::OutputSpec::from_scene`]).
+pub fn run_scene_with(text: &str, request: Request<'_>) -> Result<RunOutput> {
     let scene = Scene::parse(text)?;
     let mut prepared = scene.prepare()?;
-    prepared.options.events_csv = events_csv;
+    let outputs = request.configure(&mut prepared.options)?;
     let rule = prepared.rule.clone();
-    rule.visit(Build { prepared })
+    rule.visit(Build { prepared, outputs })
 }
 
 impl Prepared {

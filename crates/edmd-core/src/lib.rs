@@ -86,6 +86,7 @@ pub mod io;
 pub mod kinematics;
 pub mod model;
 pub mod observe;
+pub mod output;
 pub mod particle;
 pub mod rule;
 pub mod runner;
