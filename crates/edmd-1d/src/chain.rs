@@ -325,7 +325,8 @@ impl<R: CollisionRule> Engine for Chain<R> {
             let x = if ring { x.rem_euclid(self.length) } else { x };
             [x, 0.0, 0.0]
         }));
-        f.velocities.extend(self.beads.iter().map(|b| [b.v, 0.0, 0.0]));
+        f.velocities
+            .extend(self.beads.iter().map(|b| [b.v, 0.0, 0.0]));
         f.radii.clear();
         f.radii.resize(n, self.radius);
         f.box_lengths = [self.length, 1.0, 1.0];

@@ -1,28 +1,51 @@
-//! `edmd`: run and draw event-driven hard-particle scenes.
+//! `edmd`: run, draw and watch event-driven hard-particle scenes.
 //!
 //! Exit codes: 0 the run reached its stop condition; 3 it stopped early (inelastic collapse or
-//! the collision cap: the outputs are written and say why); 2 bad input or usage; 1 an output
+//! the collision cap: the outputs are written and say why); 130 it was interrupted (SIGINT or
+//! SIGTERM: a checkpoint and the outputs so far are written); 2 bad input or usage; 1 an output
 //! could not be written.
 
-use edmd_core::runner::RunOutput;
+mod gsd;
+mod render;
+mod run;
+mod view;
+
 use edmd_core::EdmdError;
 use serde_json::Value;
-use std::path::PathBuf;
+use std::path::Path;
 use std::process::ExitCode;
 
 const USAGE: &str = "usage:
-  edmd run SCENE.json [--summary FILE] [--events FILE] [--quiet]
+  edmd run SCENE.json [--summary FILE] [--events FILE] [--quiet] [--no-progress]
+                      [--xyz FILE] [--gsd FILE] [--every DT]
+                      [--thermo FILE] [--thermo-every DT]
+                      [--restart FILE] [--restart-every DT] [--checkpoint FILE]
+  edmd render SCENE.json [--at T] -o OUT.png|OUT.svg [--spacetime [--from T0] [--to T1]]
+  edmd render SCENE.json --animate OUT.gif [--from T0] [--to T1] [--frames K]
+  edmd view SCENE.json|TRAJECTORY.xyz|TRAJECTORY.gsd -o VIEW.html [--from T0] [--to T1] [--frames K]
   edmd help
 
   run      runs the scene to its stop condition and prints a short summary
            --summary FILE   the summary as JSON (final state, counts, observables)
            --events FILE    one CSV row per collision: time,kind,i,j
-           --quiet          print nothing but errors";
+           --xyz/--gsd FILE trajectory frames every DT of simulated time (--every DT)
+           --thermo FILE    CSV: time,kinetic_energy,temperature,pressure,... per interval
+           --restart FILE   the final state as a scene that continues the run bit for bit
+                            (also every DT with --restart-every DT)
+           --checkpoint FILE where SIGINT/SIGTERM write the state (default
+                            SCENE.checkpoint.json, unless --restart is given)
+           --quiet          print nothing but errors (and no progress bar)
+  render   draws the state at time T (default: the start), a space-time diagram (1D),
+           or an animated GIF over [T0, T1] with K frames
+  view     writes one self-contained HTML page that plays the run (no network needed)";
 
 /// A failure with the exit code it maps to.
-enum Failure {
+pub enum Failure {
+    /// Bad command line.
     Usage(String),
+    /// Bad scene or input file.
     Input(EdmdError),
+    /// An output could not be written.
     Output(EdmdError),
 }
 
@@ -56,7 +79,9 @@ fn main() -> ExitCode {
 
 fn dispatch(args: &[String]) -> Result<ExitCode, Failure> {
     match args.first().map(String::as_str) {
-        Some("run") => run(&args[1..]),
+        Some("run") => run::command(&args[1..]),
+        Some("render") => render::command(&args[1..]),
+        Some("view") => view::command(&args[1..]),
         Some("help" | "--help" | "-h") => {
             println!("{USAGE}");
             Ok(ExitCode::SUCCESS)
@@ -66,49 +91,8 @@ fn dispatch(args: &[String]) -> Result<ExitCode, Failure> {
     }
 }
 
-/// Options of `edmd run`.
-struct RunArgs {
-    scene: PathBuf,
-    summary: Option<PathBuf>,
-    events: Option<PathBuf>,
-    quiet: bool,
-}
-
-fn parse_run(args: &[String]) -> Result<RunArgs, Failure> {
-    let mut scene = None;
-    let mut summary = None;
-    let mut events = None;
-    let mut quiet = false;
-    let mut it = args.iter();
-    while let Some(a) = it.next() {
-        let mut value = |flag: &str| {
-            it.next()
-                .map(PathBuf::from)
-                .ok_or_else(|| Failure::Usage(format!("{flag} needs a file name")))
-        };
-        match a.as_str() {
-            "--summary" => summary = Some(value("--summary")?),
-            "--events" => events = Some(value("--events")?),
-            "--quiet" | "-q" => quiet = true,
-            f if f.starts_with('-') => return Err(Failure::Usage(format!("unknown option `{f}`"))),
-            s => {
-                if scene.replace(PathBuf::from(s)).is_some() {
-                    return Err(Failure::Usage("give one scene file".into()));
-                }
-            }
-        }
-    }
-    let scene = scene.ok_or_else(|| Failure::Usage("run needs a scene file".into()))?;
-    Ok(RunArgs {
-        scene,
-        summary,
-        events,
-        quiet,
-    })
-}
-
-/// Reads a scene file and tells which engine it is for.
-fn read_scene(path: &PathBuf) -> Result<(String, u64), Failure> {
+/// Reads a scene file: its text, its dimension and its JSON.
+pub fn read_scene(path: &Path) -> Result<(String, u64, Value), Failure> {
     let text = std::fs::read_to_string(path).map_err(|e| {
         Failure::Input(EdmdError::Io {
             path: path.display().to_string(),
@@ -126,67 +110,5 @@ fn read_scene(path: &PathBuf) -> Result<(String, u64), Failure> {
             format!("must be 1 or 2, got {dim}"),
         ))
     })?;
-    Ok((text, dim))
-}
-
-fn run(args: &[String]) -> Result<ExitCode, Failure> {
-    let a = parse_run(args)?;
-    let (text, dim) = read_scene(&a.scene)?;
-    let out = match dim {
-        1 => edmd_1d::run_scene(&text, a.events.clone())?,
-        d => {
-            return Err(Failure::Input(EdmdError::scene(
-                "dimension",
-                format!("must be 1 or 2, got {d}"),
-            )))
-        }
-    };
-    if let Some(path) = &a.summary {
-        let mut bytes = serde_json::to_vec_pretty(&Value::Object(out.summary.clone()))
-            .map_err(|e| Failure::Output(EdmdError::Parse(e.to_string())))?;
-        bytes.push(b'\n');
-        edmd_core::io::write_atomic(path, &bytes)?;
-    }
-    if !a.quiet {
-        print_summary(&a.scene, &out);
-    }
-    if out.status != edmd_core::Status::Completed {
-        if let Some(m) = out.summary.get("message").and_then(Value::as_str) {
-            eprintln!("edmd: stopped early: {m}");
-        }
-        return Ok(ExitCode::from(3));
-    }
-    Ok(ExitCode::SUCCESS)
-}
-
-fn print_summary(scene: &std::path::Path, out: &RunOutput) {
-    let s = &out.summary;
-    let num = |k: &str| s.get(k).and_then(Value::as_f64).unwrap_or(f64::NAN);
-    let ke0 = num("kinetic_energy_initial");
-    let ke1 = num("kinetic_energy_final");
-    println!("{}: {}", scene.display(), out.status.word());
-    println!(
-        "  time {:.6}   collisions {} (pair {}, wall {})   events {}",
-        num("time"),
-        out.counts.collisions(),
-        out.counts.pair,
-        out.counts.wall,
-        out.counts.events
-    );
-    println!(
-        "  kinetic energy {ke0:.6e} -> {ke1:.6e} (ratio {:.6e})",
-        if ke0 > 0.0 { ke1 / ke0 } else { f64::NAN }
-    );
-    let mut line = format!("  temperature {:.6}", num("temperature"));
-    if let Some(p) = s.get("pressure").and_then(Value::as_f64) {
-        line += &format!("   pressure {p:.6}");
-    }
-    line += &format!("   collision rate {:.6}", num("collision_rate"));
-    println!("{line}");
-    println!(
-        "  {:.3} s wall clock, {:.3e} collisions/s ({} scheduler)",
-        num("wall_seconds"),
-        num("collisions_per_second"),
-        s.get("scheduler").and_then(Value::as_str).unwrap_or("?")
-    );
+    Ok((text, dim, value))
 }

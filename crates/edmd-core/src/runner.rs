@@ -472,11 +472,13 @@ where
             thermo_row(&sim, log, &mut w.thermo_last, &tally_of)?;
         }
     }
-    let restart_path = w
-        .restart
-        .as_ref()
-        .map(|r| r.0.clone())
-        .or_else(|| if interrupted { checkpoint } else { None });
+    let restart_path = w.restart.as_ref().map(|r| r.0.clone()).or_else(|| {
+        if interrupted {
+            checkpoint
+        } else {
+            None
+        }
+    });
     if let (Some(path), Some(scene)) = (&restart_path, scene.as_ref()) {
         write_restart(&sim, scene, path, c0, opts)?;
     }
@@ -542,7 +544,11 @@ fn thermo_row<M: Engine, S: Scheduler<M>, O: Observer, G: Fn(&O) -> &Tally>(
         pressure: obs.get("pressure").and_then(Value::as_f64),
         pair_collisions: c.pair - last.counts.pair,
         wall_collisions: c.wall - last.counts.wall,
-        events_per_second: if wall > 0.0 { events as f64 / wall } else { 0.0 },
+        events_per_second: if wall > 0.0 {
+            events as f64 / wall
+        } else {
+            0.0
+        },
     })?;
     *last = Mark {
         tally: tally.clone(),
@@ -633,7 +639,10 @@ pub fn restart_scene<M: Engine, S: Scheduler<M>, O: Observer>(
             .and_then(Value::as_object)
             .cloned()
             .unwrap_or_default();
-        s.insert("collisions".into(), json!(k.saturating_sub(collisions_done)));
+        s.insert(
+            "collisions".into(),
+            json!(k.saturating_sub(collisions_done)),
+        );
         scene.insert("stop".into(), Value::Object(s));
     }
     Value::Object(scene)

@@ -52,7 +52,11 @@ impl Frame {
     /// Builds a frame from an engine's JSON positions and velocities (numbers in 1D, arrays of
     /// numbers otherwise): the fallback for engines that do not implement
     /// [`crate::runner::Engine::frame`] themselves. Radii are 0 and the box is nominal.
-    pub fn from_json(dimension: usize, positions: &serde_json::Value, velocities: &serde_json::Value) -> Self {
+    pub fn from_json(
+        dimension: usize,
+        positions: &serde_json::Value,
+        velocities: &serde_json::Value,
+    ) -> Self {
         fn vectors(v: &serde_json::Value) -> Vec<[f64; 3]> {
             let Some(a) = v.as_array() else {
                 return Vec::new();
@@ -234,7 +238,9 @@ pub struct RestartOutSpec {
     pub every: Option<f64>,
 }
 
-fn one_or_many<'de, D: Deserializer<'de>>(d: D) -> std::result::Result<Vec<TrajectorySpec>, D::Error> {
+fn one_or_many<'de, D: Deserializer<'de>>(
+    d: D,
+) -> std::result::Result<Vec<TrajectorySpec>, D::Error> {
     // Parse through a Value so that the error of a misspelt key is kept.
     let v = serde_json::Value::deserialize(d)?;
     if v.is_array() {
@@ -376,7 +382,10 @@ impl RestartSpec {
         if self.clocks.len() != n {
             return Err(EdmdError::scene(
                 "restart.clocks",
-                format!("has {} entries but there are {n} particles", self.clocks.len()),
+                format!(
+                    "has {} entries but there are {n} particles",
+                    self.clocks.len()
+                ),
             ));
         }
         crate::scene::all_finite("restart.clocks", self.clocks.iter().copied())?;

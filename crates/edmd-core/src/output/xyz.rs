@@ -91,7 +91,9 @@ pub fn read(text: &str) -> Result<Vec<Frame>> {
             .trim()
             .parse()
             .map_err(|_| bad(at, "expected the number of particles"))?;
-        let header = lines.get(at + 1).ok_or_else(|| bad(at + 1, "missing header"))?;
+        let header = lines
+            .get(at + 1)
+            .ok_or_else(|| bad(at + 1, "missing header"))?;
         let mut f = Frame {
             dimension: 3,
             box_lengths: [1.0; 3],
@@ -107,7 +109,10 @@ pub fn read(text: &str) -> Result<Vec<Frame>> {
             }
         };
         if let Some(l) = value("Lattice") {
-            let v: Vec<f64> = l.split_whitespace().filter_map(|x| x.parse().ok()).collect();
+            let v: Vec<f64> = l
+                .split_whitespace()
+                .filter_map(|x| x.parse().ok())
+                .collect();
             if v.len() == 9 {
                 f.box_lengths = [v[0], v[4], v[8]];
             }
@@ -159,7 +164,13 @@ pub fn read(text: &str) -> Result<Vec<Frame>> {
         }
         let flat_z = f.positions.iter().all(|p| p[2] == 0.0);
         let flat_y = f.positions.iter().all(|p| p[1] == 0.0);
-        f.dimension = if !flat_z { 3 } else if !flat_y { 2 } else { 1 };
+        f.dimension = if !flat_z {
+            3
+        } else if !flat_y {
+            2
+        } else {
+            1
+        };
         frames.push(f);
         at += 2 + n;
     }

@@ -1,0 +1,311 @@
+//! `edmd run`: outputs from the scene's `"output"` key and the command line, a progress bar,
+//! and a clean stop with a checkpoint on SIGINT/SIGTERM.
+
+use crate::{read_scene, Failure};
+use edmd_core::output::{xyz::XyzWriter, FrameSink, OutputSpec, Schedule, TrajectoryFormat};
+use edmd_core::runner::{Monitor, Outputs, Progress, Request, RunOutput, Sampler};
+use edmd_core::EdmdError;
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use serde_json::Value;
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+
+/// Options of `edmd run`.
+#[derive(Default)]
+struct RunArgs {
+    scene: PathBuf,
+    summary: Option<PathBuf>,
+    events: Option<PathBuf>,
+    quiet: bool,
+    xyz: Option<PathBuf>,
+    gsd: Option<PathBuf>,
+    every: Option<f64>,
+    thermo: Option<PathBuf>,
+    thermo_every: Option<f64>,
+    restart: Option<PathBuf>,
+    restart_every: Option<f64>,
+    checkpoint: Option<PathBuf>,
+    progress: bool,
+}
+
+fn number(flag: &str, v: Option<&String>) -> Result<f64, Failure> {
+    let v = v.ok_or_else(|| Failure::Usage(format!("{flag} needs a number")))?;
+    let x: f64 = v
+        .parse()
+        .map_err(|_| Failure::Usage(format!("{flag}: `{v}` is not a number")))?;
+    if !(x.is_finite() && x > 0.0) {
+        return Err(Failure::Usage(format!(
+            "{flag} must be a number > 0, got {v}"
+        )));
+    }
+    Ok(x)
+}
+
+fn parse(args: &[String]) -> Result<RunArgs, Failure> {
+    let mut a = RunArgs {
+        progress: true,
+        ..RunArgs::default()
+    };
+    let mut scene = None;
+    let mut it = args.iter();
+    while let Some(flag) = it.next() {
+        let mut file = |flag: &str| {
+            it.next()
+                .map(PathBuf::from)
+                .ok_or_else(|| Failure::Usage(format!("{flag} needs a file name")))
+        };
+        match flag.as_str() {
+            "--summary" => a.summary = Some(file("--summary")?),
+            "--events" => a.events = Some(file("--events")?),
+            "--xyz" => a.xyz = Some(file("--xyz")?),
+            "--gsd" => a.gsd = Some(file("--gsd")?),
+            "--thermo" => a.thermo = Some(file("--thermo")?),
+            "--restart" => a.restart = Some(file("--restart")?),
+            "--checkpoint" => a.checkpoint = Some(file("--checkpoint")?),
+            "--every" => a.every = Some(number("--every", it.next())?),
+            "--thermo-every" => a.thermo_every = Some(number("--thermo-every", it.next())?),
+            "--restart-every" => a.restart_every = Some(number("--restart-every", it.next())?),
+            "--no-progress" => a.progress = false,
+            "--quiet" | "-q" => {
+                a.quiet = true;
+                a.progress = false;
+            }
+            f if f.starts_with('-') => return Err(Failure::Usage(format!("unknown option `{f}`"))),
+            s => {
+                if scene.replace(PathBuf::from(s)).is_some() {
+                    return Err(Failure::Usage("give one scene file".into()));
+                }
+            }
+        }
+    }
+    a.scene = scene.ok_or_else(|| Failure::Usage("run needs a scene file".into()))?;
+    Ok(a)
+}
+
+/// The scene's `"output"` with the command line's flags on top.
+fn output_spec(a: &RunArgs, scene: &Value) -> Result<OutputSpec, Failure> {
+    let mut o = OutputSpec::from_scene(scene)?;
+    for (file, what) in [(&a.xyz, "--xyz"), (&a.gsd, "--gsd")] {
+        if let Some(f) = file {
+            let every = a.every.ok_or_else(|| {
+                Failure::Usage(format!(
+                    "{what} needs --every DT (simulated time between frames)"
+                ))
+            })?;
+            o.trajectory.push(edmd_core::output::TrajectorySpec {
+                file: f.clone(),
+                every,
+                format: Some(if what == "--xyz" {
+                    TrajectoryFormat::Xyz
+                } else {
+                    TrajectoryFormat::Gsd
+                }),
+            });
+        }
+    }
+    if let Some(f) = &a.thermo {
+        let every = a.thermo_every.or(a.every).ok_or_else(|| {
+            Failure::Usage("--thermo needs --thermo-every DT (or --every DT)".into())
+        })?;
+        o.thermo = Some(edmd_core::output::ThermoSpec {
+            file: f.clone(),
+            every,
+        });
+    }
+    if let Some(f) = &a.restart {
+        o.restart = Some(edmd_core::output::RestartOutSpec {
+            file: f.clone(),
+            every: a.restart_every,
+        });
+    } else if a.restart_every.is_some() {
+        return Err(Failure::Usage(
+            "--restart-every needs --restart FILE".into(),
+        ));
+    }
+    if let Some(e) = &a.events {
+        o.events = Some(e.clone());
+    }
+    o.validate()?;
+    Ok(o)
+}
+
+/// Opens the trajectory files of `spec` as samplers.
+pub fn samplers(spec: &OutputSpec) -> Result<Vec<Sampler<'static>>, Failure> {
+    let mut out = Vec::new();
+    for t in &spec.trajectory {
+        let sink: Box<dyn FrameSink> = match t.format()? {
+            TrajectoryFormat::Xyz => Box::new(XyzWriter::create(&t.file)?),
+            TrajectoryFormat::Gsd => Box::new(crate::gsd::GsdWriter::create(&t.file)?),
+        };
+        out.push(Sampler {
+            schedule: Schedule::Every(t.every),
+            sink,
+        });
+    }
+    Ok(out)
+}
+
+/// Progress bar on stderr (hidden unless stderr is a terminal) and the interrupt flag.
+struct Watch {
+    bar: Option<ProgressBar>,
+    stop: Arc<AtomicBool>,
+}
+
+impl Monitor for Watch {
+    fn progress(&mut self, p: &Progress) {
+        if let Some(bar) = &self.bar {
+            if let Some(f) = p.fraction {
+                bar.set_position((f * 1000.0) as u64);
+            }
+            bar.set_message(format!("t = {:.4}  collisions {}", p.time, p.collisions));
+        }
+    }
+    fn interrupted(&mut self) -> bool {
+        self.stop.load(Ordering::Relaxed)
+    }
+}
+
+fn progress_bar(enabled: bool, scene: &Value) -> Option<ProgressBar> {
+    if !enabled || !std::io::stderr().is_terminal() {
+        return None;
+    }
+    let quiescent = scene.get("stop").and_then(|s| s.get("quiescent")).is_some();
+    let bar = if quiescent {
+        let b = ProgressBar::new_spinner();
+        b.set_style(
+            ProgressStyle::with_template("{spinner} {elapsed_precise} {msg}")
+                .unwrap_or_else(|_| ProgressStyle::default_spinner()),
+        );
+        b
+    } else {
+        let b = ProgressBar::new(1000);
+        b.set_style(
+            ProgressStyle::with_template("{bar:40} {percent:>3}%  {msg}  ETA {eta}")
+                .unwrap_or_else(|_| ProgressStyle::default_bar()),
+        );
+        b
+    };
+    bar.set_draw_target(ProgressDrawTarget::stderr());
+    Some(bar)
+}
+
+/// SIGINT and SIGTERM set the flag; the run stops at its next look (a few ms).
+fn install_signals() -> Arc<AtomicBool> {
+    let flag = Arc::new(AtomicBool::new(false));
+    let f = flag.clone();
+    // A second installation in the same process (tests) is not an error worth reporting.
+    let _ = ctrlc::set_handler(move || f.store(true, Ordering::Relaxed));
+    flag
+}
+
+fn default_checkpoint(scene: &Path) -> PathBuf {
+    let stem = scene
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "scene".into());
+    PathBuf::from(format!("{stem}.checkpoint.json"))
+}
+
+/// Runs a scene of any dimension with `request`.
+pub fn run_any(dim: u64, text: &str, request: Request<'_>) -> Result<RunOutput, Failure> {
+    match dim {
+        1 => Ok(edmd_1d::run_scene_with(text, request)?),
+        d => Err(Failure::Input(EdmdError::scene(
+            "dimension",
+            format!("must be 1 or 2, got {d}"),
+        ))),
+    }
+}
+
+pub fn command(args: &[String]) -> Result<ExitCode, Failure> {
+    let a = parse(args)?;
+    let (text, dim, value) = read_scene(&a.scene)?;
+    let spec = output_spec(&a, &value)?;
+    let stop = install_signals();
+    let mut watch = Watch {
+        bar: progress_bar(a.progress, &value),
+        stop,
+    };
+    let request = Request {
+        events_csv: spec.events.clone(),
+        stop_at: None,
+        outputs: Outputs {
+            samplers: samplers(&spec)?,
+            thermo: spec.thermo.as_ref().map(|t| (t.file.clone(), t.every)),
+            restart: spec.restart.as_ref().map(|r| (r.file.clone(), r.every)),
+            checkpoint: Some(
+                a.checkpoint
+                    .clone()
+                    .unwrap_or_else(|| default_checkpoint(&a.scene)),
+            ),
+            scene: Some(value.clone()),
+            monitor: Some(&mut watch),
+        },
+    };
+    let out = run_any(dim, &text, request)?;
+    if let Some(bar) = &watch.bar {
+        bar.finish_and_clear();
+    }
+    if let Some(path) = &a.summary {
+        let mut bytes = serde_json::to_vec_pretty(&Value::Object(out.summary.clone()))
+            .map_err(|e| Failure::Output(EdmdError::Parse(e.to_string())))?;
+        bytes.push(b'\n');
+        edmd_core::io::write_atomic(path, &bytes)?;
+    }
+    if !a.quiet {
+        print_summary(&a.scene, &out);
+    }
+    if out.interrupted {
+        eprintln!(
+            "edmd: interrupted at t = {}; checkpoint written to {} (continue with `edmd run` on it)",
+            out.summary.get("time").and_then(Value::as_f64).unwrap_or(f64::NAN),
+            out.restart_file
+                .as_ref()
+                .map_or("nowhere".into(), |p| p.display().to_string())
+        );
+        return Ok(ExitCode::from(130));
+    }
+    if out.status != edmd_core::Status::Completed {
+        if let Some(m) = out.summary.get("message").and_then(Value::as_str) {
+            eprintln!("edmd: stopped early: {m}");
+        }
+        return Ok(ExitCode::from(3));
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn print_summary(scene: &Path, out: &RunOutput) {
+    let s = &out.summary;
+    let num = |k: &str| s.get(k).and_then(Value::as_f64).unwrap_or(f64::NAN);
+    let ke0 = num("kinetic_energy_initial");
+    let ke1 = num("kinetic_energy_final");
+    let status = s.get("status").and_then(Value::as_str).unwrap_or("?");
+    println!("{}: {status}", scene.display());
+    println!(
+        "  time {:.6}   collisions {} (pair {}, wall {})   events {}",
+        num("time"),
+        out.counts.collisions(),
+        out.counts.pair,
+        out.counts.wall,
+        out.counts.events
+    );
+    println!(
+        "  kinetic energy {ke0:.6e} -> {ke1:.6e} (ratio {:.6e})",
+        if ke0 > 0.0 { ke1 / ke0 } else { f64::NAN }
+    );
+    let mut line = format!("  temperature {:.6}", num("temperature"));
+    if let Some(p) = s.get("pressure").and_then(Value::as_f64) {
+        line += &format!("   pressure {p:.6}");
+    }
+    line += &format!("   collision rate {:.6}", num("collision_rate"));
+    println!("{line}");
+    println!(
+        "  {:.3} s wall clock, {:.3e} collisions/s ({} scheduler)",
+        num("wall_seconds"),
+        num("collisions_per_second"),
+        s.get("scheduler").and_then(Value::as_str).unwrap_or("?")
+    );
+}
