@@ -19,7 +19,7 @@ const USAGE: &str = "usage:
   edmd run SCENE.json [--summary FILE] [--events FILE] [--quiet] [--no-progress]
                       [--xyz FILE] [--gsd FILE] [--every DT]
                       [--thermo FILE] [--thermo-every DT]
-                      [--restart FILE] [--restart-every DT] [--checkpoint FILE]
+                      [--restart FILE] [--restart-every DT] [--checkpoint FILE] [--until T]
   edmd render SCENE.json [--at T] -o OUT.png|OUT.svg [--spacetime [--from T0] [--to T1]]
   edmd render SCENE.json --animate OUT.gif [--from T0] [--to T1] [--frames K]
   edmd view SCENE.json|TRAJECTORY.xyz|TRAJECTORY.gsd -o VIEW.html [--from T0] [--to T1] [--frames K]
@@ -34,6 +34,8 @@ const USAGE: &str = "usage:
                             (also every DT with --restart-every DT)
            --checkpoint FILE where SIGINT/SIGTERM write the state (default
                             SCENE.checkpoint.json, unless --restart is given)
+           --until T        stop at time T instead of the scene's stop (the restart file
+                            keeps the scene's stop, so running it continues the run)
            --quiet          print nothing but errors (and no progress bar)
   render   draws the state at time T (default: the start), a space-time diagram (1D),
            or an animated GIF over [T0, T1] with K frames

@@ -29,6 +29,7 @@ struct RunArgs {
     restart_every: Option<f64>,
     checkpoint: Option<PathBuf>,
     progress: bool,
+    until: Option<f64>,
 }
 
 fn number(flag: &str, v: Option<&String>) -> Result<f64, Failure> {
@@ -69,6 +70,7 @@ fn parse(args: &[String]) -> Result<RunArgs, Failure> {
             "--thermo-every" => a.thermo_every = Some(number("--thermo-every", it.next())?),
             "--restart-every" => a.restart_every = Some(number("--restart-every", it.next())?),
             "--no-progress" => a.progress = false,
+            "--until" => a.until = Some(crate::render::time_arg("--until", it.next())?),
             "--quiet" | "-q" => {
                 a.quiet = true;
                 a.progress = false;
@@ -231,7 +233,7 @@ pub fn command(args: &[String]) -> Result<ExitCode, Failure> {
     };
     let request = Request {
         events_csv: spec.events.clone(),
-        stop_at: None,
+        stop_at: a.until,
         outputs: Outputs {
             samplers: samplers(&spec)?,
             thermo: spec.thermo.as_ref().map(|t| (t.file.clone(), t.every)),

@@ -1,0 +1,594 @@
+//! Outputs end to end: restarts that continue bit for bit, SIGINT checkpoints, trajectories
+//! read back by ASE and the `gsd` package, pictures and the HTML viewer.
+
+use serde_json::Value;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn dir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("edmd-out-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn edmd(args: &[&str], cwd: &Path) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_edmd"))
+        .args(args)
+        .current_dir(cwd)
+        .output()
+        .unwrap()
+}
+
+fn ok(out: &Output) {
+    assert!(
+        out.status.success(),
+        "exit {:?}\n{}",
+        out.status.code(),
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+fn json(path: &Path) -> Value {
+    serde_json::from_slice(&std::fs::read(path).unwrap()).unwrap()
+}
+
+fn repo(rel: &str) -> String {
+    format!("{}/../../{rel}", env!("CARGO_MANIFEST_DIR"))
+}
+
+/// An inelastic chain in a box with the TC model: the restart must carry the rule's history.
+const TC_SCENE: &str = r#"{
+  "dimension": 1,
+  "box": {"length": 30.0},
+  "radius": 0.25,
+  "restitution": 0.8,
+  "wall_restitution": 0.9,
+  "collapse": {"model": "tc", "tc": 0.05},
+  "generate": {"count": 20, "positions": "random",
+               "velocities": {"maxwell": {"temperature": 1.0}}},
+  "seed": 7,
+  "stop": {"time": 40.0}
+}"#;
+
+/// The state part of a restart file (everything but the stop and outputs).
+fn state(v: &Value) -> Value {
+    serde_json::json!({
+        "positions": v["positions"], "velocities": v["velocities"],
+        "time": v["time"], "restart": {
+            "origin": v["restart"]["origin"], "now": v["restart"]["now"],
+            "events_since_rebase": v["restart"]["events_since_rebase"],
+            "clocks": v["restart"]["clocks"], "history": v["restart"]["history"]}
+    })
+}
+
+#[test]
+fn a_restart_continues_the_run_bit_for_bit() {
+    let d = dir("restart");
+    std::fs::write(d.join("tc.json"), TC_SCENE).unwrap();
+    // A: in one go, with a trajectory (frames must not change the events).
+    ok(&edmd(
+        &[
+            "run",
+            "tc.json",
+            "-q",
+            "--events",
+            "a.csv",
+            "--restart",
+            "a-end.json",
+            "--xyz",
+            "a.xyz",
+            "--every",
+            "0.5",
+        ],
+        &d,
+    ));
+    // B: to t = 17.3 (not a frame time), restart file, then continue from it.
+    ok(&edmd(
+        &[
+            "run",
+            "tc.json",
+            "-q",
+            "--until",
+            "17.3",
+            "--events",
+            "b1.csv",
+            "--restart",
+            "b-mid.json",
+        ],
+        &d,
+    ));
+    let mid = json(&d.join("b-mid.json"));
+    assert_eq!(
+        mid["stop"]["time"], 40.0,
+        "the restart keeps the scene's stop"
+    );
+    assert!(mid["restart"]["history"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .any(Value::is_number));
+    assert!(mid.get("generate").is_none());
+    ok(&edmd(
+        &[
+            "run",
+            "b-mid.json",
+            "-q",
+            "--events",
+            "b2.csv",
+            "--restart",
+            "b-end.json",
+        ],
+        &d,
+    ));
+    let a = std::fs::read_to_string(d.join("a.csv")).unwrap();
+    let b1 = std::fs::read_to_string(d.join("b1.csv")).unwrap();
+    let b2 = std::fs::read_to_string(d.join("b2.csv")).unwrap();
+    let joined: Vec<&str> = b1.lines().chain(b2.lines().skip(1)).collect();
+    let whole: Vec<&str> = a.lines().collect();
+    assert!(
+        whole.len() > 1000,
+        "too few collisions to mean anything: {}",
+        whole.len()
+    );
+    assert!(b1.lines().count() > 100 && b2.lines().count() > 100);
+    assert_eq!(joined.len(), whole.len());
+    for (k, (x, y)) in whole.iter().zip(&joined).enumerate() {
+        assert_eq!(x, y, "event {k} differs");
+    }
+    let ea = json(&d.join("a-end.json"));
+    let eb = json(&d.join("b-end.json"));
+    assert_eq!(state(&ea), state(&eb));
+    assert_eq!(ea["time"], 40.0);
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+#[test]
+fn a_restart_across_moves_of_the_time_origin_is_bit_identical() {
+    // 2^20 events between moves of the origin: run A passes two, and B's restart lies
+    // between them, so origin parts and the rebase phase must both be restored.
+    let d = dir("rebase");
+    let scene = r#"{"dimension": 1, "box": {"length": 11.0}, "generate": {"count": 10,
+      "positions": {"chain": {"first": 1.0, "gap": 1.0}},
+      "velocities": {"maxwell": {"temperature": 1.0}}}, "seed": 2026,
+      "stop": {"time": 440000.0}}"#;
+    std::fs::write(d.join("s.json"), scene).unwrap();
+    ok(&edmd(
+        &[
+            "run",
+            "s.json",
+            "-q",
+            "--restart",
+            "a.json",
+            "--summary",
+            "a-sum.json",
+        ],
+        &d,
+    ));
+    ok(&edmd(
+        &[
+            "run",
+            "s.json",
+            "-q",
+            "--until",
+            "250000",
+            "--restart",
+            "mid.json",
+        ],
+        &d,
+    ));
+    let mid = json(&d.join("mid.json"));
+    assert_ne!(
+        mid["restart"]["origin"][0], 0.0,
+        "no move of the origin before the restart"
+    );
+    ok(&edmd(
+        &[
+            "run",
+            "mid.json",
+            "-q",
+            "--restart",
+            "b.json",
+            "--summary",
+            "b-sum.json",
+        ],
+        &d,
+    ));
+    let (a, b) = (json(&d.join("a.json")), json(&d.join("b.json")));
+    assert!(
+        a["restart"]["origin"][0].as_f64().unwrap() > mid["restart"]["origin"][0].as_f64().unwrap()
+    );
+    assert_eq!(state(&a), state(&b));
+    let (sa, sb) = (json(&d.join("a-sum.json")), json(&d.join("b-sum.json")));
+    assert_eq!(sa["positions"], sb["positions"]);
+    let total =
+        |s: &Value| s["pair_collisions"].as_u64().unwrap() + s["wall_collisions"].as_u64().unwrap();
+    assert_eq!(
+        total(&sa),
+        mid["restart"]["collisions"].as_u64().unwrap() + total(&sb)
+    );
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+#[test]
+fn sigint_writes_a_checkpoint_and_the_outputs_so_far() {
+    let d = dir("sigint");
+    let scene = r#"{"dimension": 1, "box": {"length": 1000.0}, "radius": 0.1,
+      "generate": {"count": 2000, "positions": "random",
+      "velocities": {"maxwell": {"temperature": 1.0}}}, "seed": 3,
+      "stop": {"time": 1e9}}"#;
+    std::fs::write(d.join("long.json"), scene).unwrap();
+    let mut child = Command::new(env!("CARGO_BIN_EXE_edmd"))
+        .args([
+            "run",
+            "long.json",
+            "--xyz",
+            "t.xyz",
+            "--every",
+            "1",
+            "--thermo",
+            "th.csv",
+            "--summary",
+            "sum.json",
+        ])
+        .current_dir(&d)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Wait until the run is under way (its temporary trajectory has frames), then interrupt.
+    let started = std::time::Instant::now();
+    loop {
+        let busy = std::fs::read_dir(&d).unwrap().flatten().any(|e| {
+            e.file_name().to_string_lossy().ends_with(".tmp")
+                && e.metadata().map(|m| m.len() > 200_000).unwrap_or(false)
+        });
+        if busy {
+            break;
+        }
+        assert!(
+            started.elapsed().as_secs() < 60,
+            "the run never started writing"
+        );
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    let kill = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(kill.success());
+    let out = child.wait_with_output().unwrap();
+    assert_eq!(
+        out.status.code(),
+        Some(130),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let sum = json(&d.join("sum.json"));
+    assert_eq!(sum["status"], "interrupted");
+    let t = sum["time"].as_f64().unwrap();
+    assert!(t > 0.0 && t < 1e9);
+    let ck = json(&d.join("long.checkpoint.json"));
+    assert_eq!(ck["time"].as_f64().unwrap(), t);
+    let xyz = std::fs::read_to_string(d.join("t.xyz")).unwrap();
+    let frames = xyz.lines().filter(|l| l.starts_with("Lattice=")).count();
+    assert!(frames >= 2, "{frames} frames");
+    // Every frame is complete: 2 header lines + 2000 particles.
+    assert_eq!(xyz.lines().count(), frames * 2002);
+    let rows = std::fs::read_to_string(d.join("th.csv"))
+        .unwrap()
+        .lines()
+        .count()
+        - 1;
+    assert!(rows + 1 >= frames, "{rows} thermo rows for {frames} frames");
+    // No temporary file is left behind, and the checkpoint continues.
+    let tmp: Vec<_> = std::fs::read_dir(&d)
+        .unwrap()
+        .flatten()
+        .filter(|e| e.file_name().to_string_lossy().ends_with(".tmp"))
+        .collect();
+    assert!(tmp.is_empty(), "{tmp:?}");
+    let until = format!("{}", t + 0.5);
+    ok(&edmd(
+        &["run", "long.checkpoint.json", "-q", "--until", &until],
+        &d,
+    ));
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+/// Runs `script` with python3 after making sure `modules` are installed (pip). Returns false,
+/// with the reason printed, where python3 or PyPI is not reachable.
+fn python(script: &str, modules: &[&str], cwd: &Path) -> bool {
+    if Command::new("python3").arg("--version").output().is_err() {
+        println!("SKIPPED: no python3 on this machine");
+        return false;
+    }
+    for m in modules {
+        let have = Command::new("python3")
+            .args(["-c", &format!("import {m}")])
+            .output();
+        if have.map(|o| o.status.success()).unwrap_or(false) {
+            continue;
+        }
+        let pip = Command::new("python3")
+            .args([
+                "-m",
+                "pip",
+                "install",
+                "--quiet",
+                "--disable-pip-version-check",
+                m,
+            ])
+            .output();
+        match pip {
+            Ok(o) if o.status.success() => {}
+            Ok(o) => {
+                println!(
+                    "SKIPPED: cannot install {m} from PyPI: {}",
+                    String::from_utf8_lossy(&o.stderr)
+                        .lines()
+                        .last()
+                        .unwrap_or("")
+                );
+                return false;
+            }
+            Err(e) => {
+                println!("SKIPPED: cannot run pip: {e}");
+                return false;
+            }
+        }
+    }
+    let out = Command::new("python3")
+        .args(["-c", script])
+        .current_dir(cwd)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "python failed:\n{}\n{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    println!("{}", String::from_utf8_lossy(&out.stdout));
+    true
+}
+
+#[test]
+fn trajectories_read_back_in_ase_and_gsd() {
+    let d = dir("ase");
+    ok(&edmd(
+        &[
+            "run",
+            &repo("scenes/chain-box.json"),
+            "-q",
+            "--until",
+            "20",
+            "--xyz",
+            "t.xyz",
+            "--gsd",
+            "t.gsd",
+            "--every",
+            "0.25",
+            "--summary",
+            "s.json",
+        ],
+        &d,
+    ));
+    let s = json(&d.join("s.json"));
+    let last: Vec<f64> = s["positions"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect();
+    std::fs::write(d.join("last.json"), serde_json::to_string(&last).unwrap()).unwrap();
+    // Our own reader of the GSD (through edmd view) sees the same number of frames.
+    ok(&edmd(&["view", "t.gsd", "-o", "g.html"], &d));
+    let html = std::fs::read_to_string(d.join("g.html")).unwrap();
+    assert_eq!(html.matches("\"t\":").count(), 81);
+    let script = r#"
+import json, numpy as np, ase.io
+frames = ase.io.read("t.xyz", index=":")
+assert len(frames) == 81, len(frames)
+a = frames[-1]
+assert abs(a.info["Time"] - 20.0) < 1e-12, a.info
+assert np.allclose(a.cell.lengths(), [11.0, 1.0, 1.0])
+assert list(a.pbc) == [False, False, False]
+last = np.array(json.load(open("last.json")))
+assert np.array_equal(a.positions[:, 0], last), (a.positions[:, 0], last)
+assert np.all(a.positions[:, 1:] == 0.0)
+v = a.arrays.get("velo")
+if v is None:
+    v = a.get_velocities()
+assert v.shape == (10, 3) and np.any(v[:, 0] != 0) and np.all(v[:, 1:] == 0)
+assert "radius" in a.arrays
+ke = [0.5 * (f.arrays["velo"] if "velo" in f.arrays else f.get_velocities())[:, 0].__pow__(2).sum() for f in frames]
+assert np.allclose(ke, ke[0]), "elastic: kinetic energy is conserved in every frame"
+print("ase ok", len(frames))
+try:
+    import gsd.hoomd
+except ImportError:
+    print("SKIPPED gsd part: gsd not installed")
+    raise SystemExit(0)
+with gsd.hoomd.open("t.gsd") as t:
+    assert len(t) == 81, len(t)
+    f = t[-1]
+    assert f.particles.N == 10
+    assert f.configuration.dimensions == 2
+    assert np.allclose(f.configuration.box[:2], [11.0, 1.0])
+    x = f.particles.position[:, 0] + 11.0 / 2
+    assert np.allclose(x, last, atol=1e-5), (x, last)
+    assert abs(f.log["edmd/time"][0] - 20.0) < 1e-12
+print("gsd ok", len(t))
+"#;
+    if python(script, &["numpy", "ase"], &d) {
+        // The gsd package is optional (it needs a wheel for this Python).
+        python(script, &["gsd"], &d);
+    }
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+#[test]
+fn thermo_log_has_one_row_per_interval_and_pressure_on_closed_boxes() {
+    let d = dir("thermo");
+    ok(&edmd(
+        &[
+            "run",
+            &repo("scenes/chain-box.json"),
+            "-q",
+            "--until",
+            "100",
+            "--thermo",
+            "th.csv",
+            "--thermo-every",
+            "10",
+            "--summary",
+            "s.json",
+        ],
+        &d,
+    ));
+    let csv = std::fs::read_to_string(d.join("th.csv")).unwrap();
+    let mut lines = csv.lines();
+    assert_eq!(
+        lines.next(),
+        Some("time,kinetic_energy,temperature,pressure,pair_collisions,wall_collisions,events_per_second")
+    );
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
+        .collect();
+    assert_eq!(rows.len(), 10);
+    for (k, r) in rows.iter().enumerate() {
+        assert_eq!(r[0], 10.0 * (k + 1) as f64);
+        assert!(
+            (r[1] - 5.0).abs() < 1e-9 && (r[2] - 1.0).abs() < 1e-9,
+            "{r:?}"
+        );
+        assert!(r[3] > 0.0);
+    }
+    let s = json(&d.join("s.json"));
+    let pair: f64 = rows.iter().map(|r| r[4]).sum();
+    let wall: f64 = rows.iter().map(|r| r[5]).sum();
+    assert_eq!(pair as u64, s["pair_collisions"].as_u64().unwrap());
+    assert_eq!(wall as u64, s["wall_collisions"].as_u64().unwrap());
+    // The mean of the interval pressures is the run's pressure (equal intervals).
+    let p = rows.iter().map(|r| r[3]).sum::<f64>() / rows.len() as f64;
+    assert!((p - s["pressure"].as_f64().unwrap()).abs() < 1e-9 * p);
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+#[test]
+fn output_key_in_the_scene_and_bad_output_settings() {
+    let d = dir("key");
+    let mut v: Value =
+        serde_json::from_str(&std::fs::read_to_string(repo("scenes/chain-box.json")).unwrap())
+            .unwrap();
+    v["stop"] = serde_json::json!({"time": 3.0});
+    v["output"] = serde_json::json!({"trajectory": {"file": "k.xyz", "every": 1.0},
+                                     "thermo": {"file": "k.csv", "every": 1.0}});
+    std::fs::write(d.join("k.json"), v.to_string()).unwrap();
+    ok(&edmd(&["run", "k.json", "-q"], &d));
+    let xyz = std::fs::read_to_string(d.join("k.xyz")).unwrap();
+    assert_eq!(xyz.matches("Lattice=").count(), 4); // t = 0, 1, 2, 3
+    v["output"] = serde_json::json!({"trajectory": {"file": "k.xyz", "evry": 1.0}});
+    std::fs::write(d.join("bad.json"), v.to_string()).unwrap();
+    let out = edmd(&["run", "bad.json"], &d);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("evry"), "{err}");
+    assert_eq!(err.lines().count(), 1, "{err}");
+    v["output"] = serde_json::json!({"trajectory": {"file": "k.dat", "every": 1.0}});
+    std::fs::write(d.join("bad2.json"), v.to_string()).unwrap();
+    let out = edmd(&["run", "bad2.json"], &d);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains(".xyz or .gsd"));
+    let out = edmd(&["run", "k.json", "--xyz", "x.xyz"], &d);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--every"));
+    let out = edmd(&["run", "k.json", "--xyz", "x.xyz", "--every", "-1"], &d);
+    assert_eq!(out.status.code(), Some(2));
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+#[test]
+fn render_draws_pngs_svgs_space_time_and_gifs_of_1d_scenes() {
+    let d = dir("render");
+    let wall = repo("scenes/chain-wall.json");
+    ok(&edmd(&["render", &wall, "--at", "2", "-o", "a.png"], &d));
+    ok(&edmd(&["render", &wall, "-o", "a.svg"], &d));
+    ok(&edmd(&["render", &wall, "--spacetime", "-o", "st.svg"], &d));
+    ok(&edmd(
+        &["render", &wall, "--spacetime", "--to", "12", "-o", "st.png"],
+        &d,
+    ));
+    ok(&edmd(
+        &[
+            "render",
+            &wall,
+            "--animate",
+            "a.gif",
+            "--to",
+            "5",
+            "--frames",
+            "12",
+        ],
+        &d,
+    ));
+    assert!(std::fs::read(d.join("a.png"))
+        .unwrap()
+        .starts_with(b"\x89PNG"));
+    assert!(std::fs::read(d.join("st.png"))
+        .unwrap()
+        .starts_with(b"\x89PNG"));
+    let gif = std::fs::read(d.join("a.gif")).unwrap();
+    assert!(gif.starts_with(b"GIF89a"));
+    // Twelve image descriptors (0x2C after a graphic control extension).
+    assert_eq!(gif.windows(2).filter(|w| w == &[0x00, 0x2C]).count(), 12);
+    let svg = std::fs::read_to_string(d.join("a.svg")).unwrap();
+    assert_eq!(svg.matches("<circle").count(), 10);
+    let st = std::fs::read_to_string(d.join("st.svg")).unwrap();
+    assert_eq!(st.matches("<path").count(), 10);
+    let out = edmd(&["render", &wall, "-o", "a.jpg"], &d);
+    assert_eq!(out.status.code(), Some(2));
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+#[test]
+fn view_writes_one_self_contained_page() {
+    let d = dir("view");
+    ok(&edmd(
+        &[
+            "view",
+            &repo("scenes/chain-wall.json"),
+            "-o",
+            "v.html",
+            "--frames",
+            "50",
+        ],
+        &d,
+    ));
+    let html = std::fs::read_to_string(d.join("v.html")).unwrap();
+    assert!(!html.contains("http://") && !html.contains("https://") && !html.contains("src="));
+    assert_eq!(html.matches("\"t\":").count(), 50);
+    for id in ["id=\"play\"", "id=\"slider\"", "id=\"speed\"", "<canvas"] {
+        assert!(html.contains(id), "{id}");
+    }
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+#[test]
+fn view_plays_in_headless_chromium() {
+    // Installs Chromium from Debian if missing; skips with a reason where that is impossible.
+    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/view_chromium.sh");
+    let out = Command::new("bash")
+        .arg(script)
+        .env("EDMD", env!("CARGO_BIN_EXE_edmd"))
+        .output()
+        .unwrap();
+    println!("{}", String::from_utf8_lossy(&out.stdout));
+    assert!(
+        out.status.success(),
+        "{}\n{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
