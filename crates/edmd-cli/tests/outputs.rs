@@ -40,11 +40,11 @@ fn repo(rel: &str) -> String {
 /// An inelastic chain in a box with the TC model: the restart must carry the rule's history.
 const TC_SCENE: &str = r#"{
   "dimension": 1,
-  "box": {"length": 30.0},
+  "box": {"length": 12.0},
   "radius": 0.25,
-  "restitution": 0.8,
-  "wall_restitution": 0.9,
-  "collapse": {"model": "tc", "tc": 0.05},
+  "restitution": 0.98,
+  "wall_restitution": 1.0,
+  "collapse": {"model": "tc", "tc": 0.3},
   "generate": {"count": 20, "positions": "random",
                "velocities": {"maxwell": {"temperature": 1.0}}},
   "seed": 7,
@@ -419,7 +419,7 @@ with gsd.hoomd.open("t.gsd") as t:
     x = f.particles.position[:, 0] + 11.0 / 2
     assert np.allclose(x, last, atol=1e-5), (x, last)
     assert abs(f.log["edmd/time"][0] - 20.0) < 1e-12
-print("gsd ok", len(t))
+    print("gsd ok", len(t))
 "#;
     if python(script, &["numpy", "ase"], &d) {
         // The gsd package is optional (it needs a wheel for this Python).

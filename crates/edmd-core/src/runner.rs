@@ -435,9 +435,7 @@ where
             Status::Completed if !pause.is_finite() => end = Some(Status::Completed),
             Status::Completed => {
                 emit(&mut sim, &mut w, pause, &tally_of, scene.as_ref(), c0, opts)?;
-                if pause >= stop_time {
-                    end = Some(Status::Completed);
-                } else if opts.stop == Stop::Quiescent && quiescent(&mut sim) {
+                if pause >= stop_time || (opts.stop == Stop::Quiescent && quiescent(&mut sim)) {
                     end = Some(Status::Completed);
                 }
             }
@@ -472,13 +470,11 @@ where
             thermo_row(&sim, log, &mut w.thermo_last, &tally_of)?;
         }
     }
-    let restart_path = w.restart.as_ref().map(|r| r.0.clone()).or_else(|| {
-        if interrupted {
-            checkpoint
-        } else {
-            None
-        }
-    });
+    let restart_path =
+        w.restart
+            .as_ref()
+            .map(|r| r.0.clone())
+            .or(if interrupted { checkpoint } else { None });
     if let (Some(path), Some(scene)) = (&restart_path, scene.as_ref()) {
         write_restart(&sim, scene, path, c0, opts)?;
     }
