@@ -10,6 +10,7 @@
 //! a few hundred times a second). Stopping and continuing carries out exactly the events of an
 //! uninterrupted run, so outputs never change results.
 
+use crate::calendar::CalendarQueue;
 use crate::error::{EdmdError, Result};
 use crate::io::AtomicFile;
 use crate::model::Model;
@@ -17,7 +18,7 @@ use crate::observe::{Observer, PairCollision, Tally, WallCollision};
 use crate::output::thermo::{self, ThermoLog};
 use crate::output::{Frame, FrameSink, RestartSpec, Schedule};
 use crate::scene::SchedulerKind;
-use crate::scheduler::{AllPairs, EventHeap, Scheduler};
+use crate::scheduler::{AllPairs, EarliestEventQueue, EventHeap, Scheduler};
 use crate::sim::{Counts, Limits, Simulation, Status, Stop};
 use serde_json::{json, Map, Value};
 use std::io::Write;
@@ -254,7 +255,9 @@ pub fn run<M: Engine>(model: M, opts: &RunOptions) -> Result<RunOutput> {
 /// Runs `model` as `opts` says, writing `outputs` on the way.
 pub fn run_with<M: Engine>(model: M, opts: &RunOptions, outputs: Outputs<'_>) -> Result<RunOutput> {
     match opts.scheduler {
-        SchedulerKind::Queue => with_scheduler(model, EventHeap::new(), opts, outputs),
+        SchedulerKind::Queue => with_scheduler(model, EarliestEventQueue::new(), opts, outputs),
+        SchedulerKind::Heap => with_scheduler(model, EventHeap::new(), opts, outputs),
+        SchedulerKind::Calendar => with_scheduler(model, CalendarQueue::new(), opts, outputs),
         SchedulerKind::AllPairs => with_scheduler(model, AllPairs, opts, outputs),
     }
 }
