@@ -1,6 +1,8 @@
 //! Outputs end to end: restarts that continue bit for bit, SIGINT checkpoints, trajectories
 //! read back by ASE and the `gsd` package, pictures and the HTML viewer.
 
+#![allow(clippy::unwrap_used, missing_docs)]
+
 use serde_json::Value;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
@@ -64,8 +66,16 @@ fn state(v: &Value) -> Value {
 
 #[test]
 fn a_restart_continues_the_run_bit_for_bit() {
-    let d = dir("restart");
-    std::fs::write(d.join("tc.json"), TC_SCENE).unwrap();
+    for scheduler in ["queue", "heap", "calendar", "all-pairs"] {
+        restart_with(scheduler);
+    }
+}
+
+fn restart_with(scheduler: &str) {
+    let d = dir(&format!("restart-{scheduler}"));
+    let mut scene: Value = serde_json::from_str(TC_SCENE).unwrap();
+    scene["scheduler"] = scheduler.into();
+    std::fs::write(d.join("tc.json"), scene.to_string()).unwrap();
     // A: in one go, with a trajectory (frames must not change the events).
     ok(&edmd(
         &[
@@ -218,7 +228,7 @@ fn sigint_writes_a_checkpoint_and_the_outputs_so_far() {
       "velocities": {"maxwell": {"temperature": 1.0}}}, "seed": 3,
       "stop": {"time": 1e9}}"#;
     std::fs::write(d.join("long.json"), scene).unwrap();
-    let mut child = Command::new(env!("CARGO_BIN_EXE_edmd"))
+    let child = Command::new(env!("CARGO_BIN_EXE_edmd"))
         .args([
             "run",
             "long.json",
