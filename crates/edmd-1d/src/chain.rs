@@ -331,6 +331,14 @@ impl<R: CollisionRule> Engine for Chain<R> {
         f.radii.resize(n, self.radius);
         f.box_lengths = [self.length, 1.0, 1.0];
         f.periodic = [ring, false, false];
+        f.walls = match self.ends {
+            Ends::Line { left, right } => [
+                [left == End::Wall, right == End::Wall],
+                [false; 2],
+                [false; 2],
+            ],
+            Ends::Periodic => [[false; 2]; 3],
+        };
     }
 
     /// Each bead's position at its own clock, the clocks and the rule's history: everything a

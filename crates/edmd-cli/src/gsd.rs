@@ -186,6 +186,7 @@ pub fn read(path: &Path) -> Result<Vec<Frame>> {
             radii,
             box_lengths: l,
             periodic: [false; 3],
+            walls: [[false; 2]; 3],
         });
     }
     Ok(out)

@@ -160,8 +160,10 @@ pub fn raster(f: &Frame, vmax: f64, width: usize) -> Canvas {
     } else {
         let mid = v.h as f64 / 2.0;
         c.line(v.x0, mid, right, mid, GREY);
-        if !f.periodic[0] {
+        if f.walls[0][0] {
             c.rect(v.x0 - 3.0, mid - 20.0, v.x0, mid + 20.0, INK);
+        }
+        if f.walls[0][1] {
             c.rect(right, mid - 20.0, right + 3.0, mid + 20.0, INK);
         }
     }
@@ -196,8 +198,8 @@ pub fn svg(f: &Frame, vmax: f64, width: usize) -> String {
             "<line x1=\"{}\" y1=\"{mid}\" x2=\"{right}\" y2=\"{mid}\" stroke=\"#c8c8c8\"/>",
             v.x0
         );
-        if !f.periodic[0] {
-            for x in [v.x0 - 1.5, right + 1.5] {
+        for (x, wall) in [(v.x0 - 1.5, f.walls[0][0]), (right + 1.5, f.walls[0][1])] {
+            if wall {
                 let _ = writeln!(s, "<line x1=\"{x}\" y1=\"{}\" x2=\"{x}\" y2=\"{}\" stroke=\"#282828\" stroke-width=\"3\"/>", mid - 20.0, mid + 20.0);
             }
         }
@@ -238,8 +240,8 @@ pub fn spacetime_svg(frames: &[Frame]) -> String {
     let mut s = format!(
         "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{w}\" height=\"{h}\" viewBox=\"0 0 {w} {h}\">\n<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n"
     );
-    if !first.periodic[0] {
-        for x in [0.0, lx] {
+    for (x, wall) in [(0.0, first.walls[0][0]), (lx, first.walls[0][1])] {
+        if wall {
             let _ = writeln!(s, "<line x1=\"{0}\" y1=\"{1}\" x2=\"{0}\" y2=\"{2}\" stroke=\"#282828\" stroke-width=\"3\"/>", sx(x), sy(t0), sy(t1));
         }
     }

@@ -35,6 +35,7 @@ pub fn data(frames: &[Frame]) -> Value {
         "dimension": first.map_or(1, |f| f.dimension),
         "box": first.map_or(vec![1.0, 1.0], |f| vec![f.box_lengths[0], f.box_lengths[1]]),
         "periodic": first.map_or(vec![false, false], |f| vec![f.periodic[0], f.periodic[1]]),
+        "walls": first.map_or(vec![false, false], |f| vec![f.walls[0][0], f.walls[0][1]]),
         "radii": first.map_or(Vec::new(), |f| f.radii.iter().map(|&r| short(r)).collect()),
         "vmax": if vmax > 0.0 { vmax } else { 1.0 },
         "frames": frames.iter().map(|f| json!({
@@ -181,7 +182,9 @@ function draw() {
   else {
     const y = cv.height / 2;
     g.strokeStyle = "#c8c8c8"; g.beginPath(); g.moveTo(M, y); g.lineTo(M + LX * scale, y); g.stroke();
-    if (!D.periodic[0]) { g.fillStyle = "#282828"; g.fillRect(M - 3, y - 20, 3, 40); g.fillRect(M + LX * scale, y - 20, 3, 40); }
+    g.fillStyle = "#282828";
+    if (D.walls[0]) g.fillRect(M - 3, y - 20, 3, 40);
+    if (D.walls[1]) g.fillRect(M + LX * scale, y - 20, 3, 40);
   }
   for (let k = 0; k < f.x.length; k++) {
     const x = M + f.x[k] * scale;

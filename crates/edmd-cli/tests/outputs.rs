@@ -221,6 +221,37 @@ fn a_restart_across_moves_of_the_time_origin_is_bit_identical() {
 }
 
 #[test]
+fn a_collisions_stop_continues_with_the_collisions_left() {
+    let d = dir("collisions");
+    let box_scene = repo("scenes/chain-box.json");
+    ok(&edmd(&["run", &box_scene, "-q", "--summary", "a.json"], &d));
+    ok(&edmd(
+        &[
+            "run",
+            &box_scene,
+            "-q",
+            "--until",
+            "5000",
+            "--restart",
+            "mid.json",
+        ],
+        &d,
+    ));
+    let mid = json(&d.join("mid.json"));
+    let left = mid["stop"]["collisions"].as_u64().unwrap();
+    assert_eq!(
+        left + mid["restart"]["collisions"].as_u64().unwrap(),
+        100_000
+    );
+    ok(&edmd(&["run", "mid.json", "-q", "--summary", "b.json"], &d));
+    let (a, b) = (json(&d.join("a.json")), json(&d.join("b.json")));
+    assert_eq!(a["time"], b["time"]);
+    assert_eq!(a["positions"], b["positions"]);
+    assert_eq!(a["velocities"], b["velocities"]);
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+#[test]
 fn sigint_writes_a_checkpoint_and_the_outputs_so_far() {
     let d = dir("sigint");
     let scene = r#"{"dimension": 1, "box": {"length": 1000.0}, "radius": 0.1,

@@ -437,7 +437,7 @@ where
             }
             Status::Completed if !pause.is_finite() => end = Some(Status::Completed),
             Status::Completed => {
-                emit(&mut sim, &mut w, pause, &tally_of, scene.as_ref(), c0, opts)?;
+                emit(&mut sim, &mut w, pause, &tally_of, scene.as_ref(), c0)?;
                 if pause >= stop_time || (opts.stop == Stop::Quiescent && quiescent(&mut sim)) {
                     end = Some(Status::Completed);
                 }
@@ -479,7 +479,7 @@ where
             .map(|r| r.0.clone())
             .or(if interrupted { checkpoint } else { None });
     if let (Some(path), Some(scene)) = (&restart_path, scene.as_ref()) {
-        write_restart(&sim, scene, path, c0, opts)?;
+        write_restart(&sim, scene, path, c0)?;
     }
     let counts = sim.counts();
     let mut summary = summarise(&sim, tally_of(&sim.observer), &status, ke0, seconds, opts);
@@ -574,7 +574,6 @@ fn emit<M: Engine, S: Scheduler<M>, O: Observer, G: Fn(&O) -> &Tally>(
     tally_of: &G,
     scene: Option<&Value>,
     c0: u64,
-    opts: &RunOptions,
 ) -> Result<()> {
     let now = sim.now();
     let mut framed = false;
@@ -598,7 +597,7 @@ fn emit<M: Engine, S: Scheduler<M>, O: Observer, G: Fn(&O) -> &Tally>(
     if let Some((path, Some(every), next)) = &mut w.restart {
         if *next == Some(pause) {
             if let Some(scene) = scene {
-                write_restart(sim, scene, path, c0, opts)?;
+                write_restart(sim, scene, path, c0)?;
             }
             *next = Schedule::Every(*every).first_after(pause);
         }
@@ -612,7 +611,6 @@ pub fn restart_scene<M: Engine, S: Scheduler<M>, O: Observer>(
     sim: &Simulation<M, S, O>,
     base: &Value,
     collisions_done: u64,
-    stop: Stop,
 ) -> Value {
     let mut scene = base.as_object().cloned().unwrap_or_default();
     let st = sim.model.state(sim.now());
@@ -632,17 +630,15 @@ pub fn restart_scene<M: Engine, S: Scheduler<M>, O: Observer>(
         "restart".into(),
         serde_json::to_value(spec).unwrap_or(Value::Null),
     );
-    if let Stop::Collisions(k) = stop {
-        let mut s = scene
-            .get("stop")
-            .and_then(Value::as_object)
-            .cloned()
-            .unwrap_or_default();
-        s.insert(
-            "collisions".into(),
-            json!(k.saturating_sub(collisions_done)),
-        );
-        scene.insert("stop".into(), Value::Object(s));
+    // A collisions stop counts from the start of a run: the continuation has the rest to do
+    // (also when this run was cut short by a time, as `edmd run --until` does).
+    let k = scene
+        .get("stop")
+        .and_then(|s| s.get("collisions"))
+        .and_then(Value::as_f64);
+    if let (Some(k), Some(Value::Object(s))) = (k, scene.get_mut("stop")) {
+        let left = (k as u64).saturating_sub(collisions_done);
+        s.insert("collisions".into(), json!(left));
     }
     Value::Object(scene)
 }
@@ -652,10 +648,9 @@ fn write_restart<M: Engine, S: Scheduler<M>, O: Observer>(
     base: &Value,
     path: &std::path::Path,
     c0: u64,
-    opts: &RunOptions,
 ) -> Result<()> {
     let done = sim.counts().collisions() - c0;
-    let scene = restart_scene(sim, base, done, opts.stop);
+    let scene = restart_scene(sim, base, done);
     let mut bytes =
         serde_json::to_vec_pretty(&scene).map_err(|e| EdmdError::Parse(e.to_string()))?;
     bytes.push(b'\n');

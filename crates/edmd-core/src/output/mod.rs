@@ -36,6 +36,9 @@ pub struct Frame {
     pub box_lengths: [f64; 3],
     /// Which box directions are periodic.
     pub periodic: [bool; 3],
+    /// Hard walls at the low and high end of each direction (for pictures; an open end of a
+    /// 1D line is `false`).
+    pub walls: [[bool; 2]; 3],
 }
 
 impl Frame {
@@ -86,6 +89,7 @@ impl Frame {
             radii: vec![0.0; n],
             box_lengths: [1.0; 3],
             periodic: [false; 3],
+            walls: [[false; 2]; 3],
         }
     }
 

@@ -191,6 +191,7 @@ mod tests {
             radii: vec![0.5, 0.5],
             box_lengths: [10.0, 8.0, 1.0],
             periodic: [true, false, false],
+            walls: [[false; 2]; 3],
         };
         let mut out = Vec::new();
         write_frame(&mut out, &f).unwrap();

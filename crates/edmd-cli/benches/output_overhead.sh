@@ -1,0 +1,41 @@
+#!/usr/bin/env bash
+# Cost of the outputs: the same run (N = 10^4, one frame per unit of simulated time) with no
+# output, with an XYZ trajectory, a GSD trajectory, the thermo log, and all of them. Prints wall
+# seconds (best of 3) and the overhead against the run without outputs. Not a test: timings
+# are reported, never asserted.
+#
+#   bash crates/edmd-cli/benches/output_overhead.sh [path/to/release/edmd]
+set -euo pipefail
+root="$(cd "$(dirname "$0")/../../.." && pwd)"
+edmd="${1:-$root/target/release/edmd}"
+[ -x "$edmd" ] || { echo "build it first: cargo build --release -p edmd-cli"; exit 1; }
+work="$(mktemp -d)"; trap 'rm -rf "$work"' EXIT
+T="${T:-200}"
+cat > "$work/n1e4.json" <<JSON
+{"dimension": 1, "box": {"length": 20000.0}, "radius": 0.5,
+ "generate": {"count": 10000, "positions": "random",
+              "velocities": {"maxwell": {"temperature": 1.0}}},
+ "seed": 1, "stop": {"time": $T}}
+JSON
+best() {  # best wall time of 3 runs of: edmd run n1e4.json "$@"
+  local b=""
+  for _ in 1 2 3; do
+    local s e
+    s=$(date +%s.%N)
+    (cd "$work" && "$edmd" run n1e4.json -q --no-progress "$@")
+    e=$(date +%s.%N)
+    b=$(python3 -c "import sys; t=$e-$s; b='$b'; print(t if not b else min(t, float(b)))")
+  done
+  echo "$b"
+}
+base=$(best)
+collisions=$(cd "$work" && "$edmd" run n1e4.json -q --no-progress --summary s.json && python3 -c "import json; s=json.load(open('$work/s.json')); print(s['pair_collisions']+s['wall_collisions'])")
+printf "N = 10^4 beads, t = 0..%s, %s collisions, one frame per unit time (%s frames)\n" "$T" "$collisions" "$((T + 1))"
+printf "%-28s %8.3f s\n" "no output" "$base"
+for case in "--xyz t.xyz --every 1" "--gsd t.gsd --every 1" "--thermo th.csv --every 1" \
+            "--xyz t.xyz --gsd t.gsd --thermo th.csv --every 1"; do
+  # shellcheck disable=SC2086
+  t=$(best $case)
+  printf "%-28s %8.3f s  overhead %5.1f %%\n" "${case%% --every 1}" "$t" \
+    "$(python3 -c "print(100*($t-$base)/$base)")"
+done
