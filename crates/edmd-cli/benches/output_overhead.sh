@@ -1,30 +1,29 @@
 #!/usr/bin/env bash
 # Cost of the outputs: the same run (N = 10^4, one frame per unit of simulated time) with no
-# output, with an XYZ trajectory, a GSD trajectory, the thermo log, and all of them. Prints wall
-# seconds (best of 3) and the overhead against the run without outputs. Not a test: timings
-# are reported, never asserted.
+# output, with an XYZ trajectory, a GSD trajectory, the thermo log, and all of them. Prints CPU
+# seconds (user + system, best of 5: steadier than wall time on a shared machine) and the
+# overhead against the run without outputs. Not a test: timings are reported, never asserted.
+# WORK=/dev/shm/x leaves the disk out of it.
 #
 #   bash crates/edmd-cli/benches/output_overhead.sh [path/to/release/edmd]
 set -euo pipefail
 root="$(cd "$(dirname "$0")/../../.." && pwd)"
 edmd="${1:-$root/target/release/edmd}"
 [ -x "$edmd" ] || { echo "build it first: cargo build --release -p edmd-cli"; exit 1; }
-work="$(mktemp -d)"; trap 'rm -rf "$work"' EXIT
-T="${T:-200}"
+work="$(mktemp -d -p "${WORK:-/tmp}")"; trap 'rm -rf "$work"' EXIT
+T="${T:-300}"
 cat > "$work/n1e4.json" <<JSON
 {"dimension": 1, "box": {"length": 20000.0}, "radius": 0.5,
  "generate": {"count": 10000, "positions": "random",
               "velocities": {"maxwell": {"temperature": 1.0}}},
  "seed": 1, "stop": {"time": $T}}
 JSON
-best() {  # best wall time of 3 runs of: edmd run n1e4.json "$@"
-  local b=""
-  for _ in 1 2 3; do
-    local s e
-    s=$(date +%s.%N)
-    (cd "$work" && "$edmd" run n1e4.json -q --no-progress "$@")
-    e=$(date +%s.%N)
-    b=$(python3 -c "import sys; t=$e-$s; b='$b'; print(t if not b else min(t, float(b)))")
+best() {  # best CPU time of 5 runs of: edmd run n1e4.json "$@"
+  local b=99
+  for _ in 1 2 3 4 5; do
+    local t
+    t=$( { cd "$work" && /usr/bin/time -f "%U %S" "$edmd" run n1e4.json -q --no-progress "$@"; } 2>&1 | tail -1 | awk '{print $1 + $2}')
+    b=$(python3 -c "print(min($b, $t))")
   done
   echo "$b"
 }

@@ -39,6 +39,17 @@ impl XyzWriter {
     }
 }
 
+/// Writes `x` with the shortest digits that read back to the same `f64` (serde_json's fast
+/// formatter; non-finite values as Rust writes them).
+#[inline]
+fn num(w: &mut impl Write, x: f64) -> std::io::Result<()> {
+    if x.is_finite() {
+        serde_json::to_writer(&mut *w, &x).map_err(std::io::Error::other)
+    } else {
+        write!(w, "{x:?}")
+    }
+}
+
 /// Writes one frame to `w`.
 pub fn write_frame(w: &mut impl Write, f: &Frame) -> std::io::Result<()> {
     let [lx, ly, lz] = f.box_lengths;
@@ -53,11 +64,50 @@ pub fn write_frame(w: &mut impl Write, f: &Frame) -> std::io::Result<()> {
         flag(f.periodic[1]),
         flag(f.periodic[2])
     )?;
+    // Coordinates the engine does not have are 0: written as text once, not formatted.
+    let d = f.dimension.clamp(1, 3);
+    let vector =
+        |w: &mut dyn FnMut(f64) -> std::io::Result<()>, v: &[f64; 3]| -> std::io::Result<()> {
+            for &x in &v[..d] {
+                w(x)?;
+            }
+            Ok(())
+        };
+    let zeros = &" 0.0 0.0"[..4 * (3 - d)];
+    let mut line: Vec<u8> = Vec::with_capacity(160);
+    // Radii are mostly all equal: format each distinct run of them once.
+    let mut radius_text: (u64, Vec<u8>) = (f64::NAN.to_bits(), Vec::new());
     for k in 0..f.len() {
-        let [x, y, z] = f.positions[k];
-        let [vx, vy, vz] = f.velocities.get(k).copied().unwrap_or_default();
+        line.clear();
+        line.extend_from_slice(b"X");
+        let p = f.positions[k];
+        let v = f.velocities.get(k).copied().unwrap_or_default();
         let r = f.radii.get(k).copied().unwrap_or_default();
-        writeln!(w, "X {x:?} {y:?} {z:?} {vx:?} {vy:?} {vz:?} {r:?}")?;
+        {
+            let mut put = |x: f64| -> std::io::Result<()> {
+                line.push(b' ');
+                num(&mut line, x)
+            };
+            vector(&mut put, &p)?;
+        }
+        line.extend_from_slice(zeros.as_bytes());
+        {
+            let mut put = |x: f64| -> std::io::Result<()> {
+                line.push(b' ');
+                num(&mut line, x)
+            };
+            vector(&mut put, &v)?;
+        }
+        line.extend_from_slice(zeros.as_bytes());
+        if r.to_bits() != radius_text.0 {
+            radius_text.1.clear();
+            num(&mut radius_text.1, r)?;
+            radius_text.0 = r.to_bits();
+        }
+        line.push(b' ');
+        line.extend_from_slice(&radius_text.1);
+        line.push(b'\n');
+        w.write_all(&line)?;
     }
     Ok(())
 }
