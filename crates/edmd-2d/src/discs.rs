@@ -587,6 +587,25 @@ impl<R: CollisionRule> Engine for Discs<R> {
         Value::Array(self.discs.iter().map(|d| json!([d.v.x, d.v.y])).collect())
     }
 
+    fn frame(&self, t: f64, f: &mut edmd_core::output::Frame) {
+        let n = self.discs.len();
+        f.dimension = 2;
+        f.positions.clear();
+        f.velocities.clear();
+        f.positions.extend(self.discs.iter().map(|d| {
+            let r = self.domain.wrap(d.position_at(t));
+            [r.x, r.y, 0.0]
+        }));
+        f.velocities
+            .extend(self.discs.iter().map(|d| [d.v.x, d.v.y, 0.0]));
+        f.radii.clear();
+        f.radii.resize(n, self.radius);
+        f.box_lengths = [self.domain.size[0], self.domain.size[1], 1.0];
+        let walls = |a: usize| self.domain.boundary[a] == Boundary::Walls;
+        f.periodic = [!walls(0), !walls(1), false];
+        f.walls = [[walls(0); 2], [walls(1); 2], [false; 2]];
+    }
+
     /// `area_fraction`; `pressure` from the collisional virial over the accessible area,
     /// P A = ⟨K⟩ + Σ r_ij·Δp_i / (2t) (exact on average in a periodic box, and between walls with
     /// A = Π (L − 2R)); `pressure_walls` from the mean normal force on the walls over the length

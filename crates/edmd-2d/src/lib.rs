@@ -48,7 +48,7 @@ mod system;
 pub use discs::{Disc, Discs};
 pub use geometry::{Boundary, Domain, Vec2, WALL_NAMES};
 pub use render::{png, svg, Format, Snapshot};
-pub use scene::{run_scene, Prepared, Scene};
+pub use scene::{run_scene, run_scene_with, Prepared, Scene};
 pub use system::{System, CONTACT_TOLERANCE};
 
 use edmd_core::scene::RuleVisitor;

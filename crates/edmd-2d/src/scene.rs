@@ -115,6 +115,14 @@ pub struct Scene {
     /// Absolute time of the initial state (default 0).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub time: Option<f64>,
+    /// What the run writes (trajectories, thermo log, restart files; `docs/outputs.md`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub output: Option<edmd_core::output::OutputSpec>,
+    /// The restart block `edmd run` writes. The 2D engine does not keep per-disc clocks in its
+    /// restart files yet: they hold the synchronised state at `time`, so a continuation is exact
+    /// physics but not bit-identical; the block is accepted and checked, not used.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub restart: Option<edmd_core::output::RestartSpec>,
 }
 
 /// A scene checked and turned into numbers, ready to build [`Discs`].
@@ -318,27 +326,42 @@ impl Scene {
 }
 
 /// Runs the prepared scene once the rule is known.
-struct Build {
+struct Build<'a> {
     prepared: Prepared,
+    outputs: runner::Outputs<'a>,
 }
 
-impl RuleVisitor for Build {
+impl RuleVisitor for Build<'_> {
     type Output = Result<RunOutput>;
     fn visit<R: CollisionRule + Clone + Send + 'static>(self, rule: R) -> Result<RunOutput> {
         let p = self.prepared;
         let mut options = p.options;
         options.rule = rule.describe();
-        runner::run(Discs::new(&p.system, rule)?, &options)
+        runner::run_with(Discs::new(&p.system, rule)?, &options, self.outputs)
     }
 }
 
 /// Parses, checks, builds and runs a 2D scene; `events_csv` receives one row per collision.
 pub fn run_scene(text: &str, events_csv: Option<PathBuf>) -> Result<RunOutput> {
+    run_scene_with(
+        text,
+        runner::Request {
+            events_csv,
+            ..runner::Request::default()
+        },
+    )
+}
+
+/// Parses, checks, builds and runs a 2D scene with the outputs and overrides of `request`.
+pub fn run_scene_with(text: &str, request: runner::Request<'_>) -> Result<RunOutput> {
     let scene = Scene::parse(text)?;
+    if let Some(o) = &scene.output {
+        o.validate()?;
+    }
     let mut prepared = scene.prepare()?;
-    prepared.options.events_csv = events_csv;
+    let outputs = request.configure(&mut prepared.options)?;
     let rule = prepared.rule.clone();
-    rule.visit(Build { prepared })
+    rule.visit(Build { prepared, outputs })
 }
 
 impl Prepared {
