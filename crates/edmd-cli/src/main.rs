@@ -20,7 +20,7 @@ const USAGE: &str = "usage:
                       [--xyz FILE] [--gsd FILE] [--every DT]
                       [--thermo FILE] [--thermo-every DT]
                       [--restart FILE] [--restart-every DT] [--checkpoint FILE] [--until T]
-  edmd render SCENE.json [--at T] -o OUT.png|OUT.svg [--spacetime [--from T0] [--to T1]]
+  edmd render SCENE.json [--at T] -o OUT.png|OUT.svg [--arrows] [--spacetime [--from T0] [--to T1]]
   edmd render SCENE.json --animate OUT.gif [--from T0] [--to T1] [--frames K]
   edmd view SCENE.json|TRAJECTORY.xyz|TRAJECTORY.gsd -o VIEW.html [--from T0] [--to T1] [--frames K]
   edmd help
@@ -37,7 +37,8 @@ const USAGE: &str = "usage:
            --until T        stop at time T instead of the scene's stop (the restart file
                             keeps the scene's stop, so running it continues the run)
            --quiet          print nothing but errors (and no progress bar)
-  render   draws the state at time T (default: the start), a space-time diagram (1D),
+  render   draws the state at time T (default: the start; 2D: --arrows adds velocities),
+           a space-time diagram (1D),
            or an animated GIF over [T0, T1] with K frames
   view     writes one self-contained HTML page that plays the run (no network needed)";
 

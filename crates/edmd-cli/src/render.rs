@@ -453,6 +453,7 @@ pub fn command(args: &[String]) -> Result<ExitCode, Failure> {
     let (mut at, mut from, mut to, mut frames) = (None, None, None, None);
     let (mut out, mut animate): (Option<PathBuf>, Option<PathBuf>) = (None, None);
     let mut spacetime = false;
+    let mut arrows = false;
     let mut it = args.iter();
     while let Some(a) = it.next() {
         match a.as_str() {
@@ -473,6 +474,7 @@ pub fn command(args: &[String]) -> Result<ExitCode, Failure> {
                     })?))
             }
             "--spacetime" => spacetime = true,
+            "--arrows" => arrows = true,
             f if f.starts_with('-') => return Err(Failure::Usage(format!("unknown option `{f}`"))),
             s => {
                 if scene.replace(PathBuf::from(s)).is_some() {
@@ -527,6 +529,13 @@ pub fn command(args: &[String]) -> Result<ExitCode, Failure> {
             } else {
                 save(out, &png_bytes(&spacetime_raster(&fs))?)?;
             }
+        } else if dim == 2 {
+            let format = if svg_out {
+                edmd_2d::Format::Svg
+            } else {
+                edmd_2d::Format::Png
+            };
+            save(out, &edmd_2d::render(&text, at, format, arrows)?)?;
         } else {
             let t = at.unwrap_or(start);
             let fs = frames_at(&text, dim, &[t])?;

@@ -215,6 +215,7 @@ fn default_checkpoint(scene: &Path) -> PathBuf {
 pub fn run_any(dim: u64, text: &str, request: Request<'_>) -> Result<RunOutput, Failure> {
     match dim {
         1 => Ok(edmd_1d::run_scene_with(text, request)?),
+        2 => Ok(edmd_2d::run_scene_with(text, request)?),
         d => Err(Failure::Input(EdmdError::scene(
             "dimension",
             format!("must be 1 or 2, got {d}"),

@@ -617,6 +617,82 @@ fn view_writes_one_self_contained_page() {
 }
 
 #[test]
+fn two_d_scenes_write_trajectories_restarts_and_pictures() {
+    let d = dir("2d");
+    let fig1 = repo("scenes/fig1.json");
+    ok(&edmd(
+        &[
+            "run",
+            &fig1,
+            "-q",
+            "--until",
+            "10",
+            "--xyz",
+            "f.xyz",
+            "--gsd",
+            "f.gsd",
+            "--every",
+            "1",
+            "--thermo",
+            "f.csv",
+            "--restart",
+            "f-r.json",
+        ],
+        &d,
+    ));
+    let xyz = std::fs::read_to_string(d.join("f.xyz")).unwrap();
+    assert_eq!(
+        xyz.matches("Lattice=\"30.0 0.0 0.0 0.0 30.0 0.0").count(),
+        11
+    );
+    let first = xyz.lines().nth(2).unwrap();
+    let cols: Vec<f64> = first
+        .split_whitespace()
+        .skip(1)
+        .map(|x| x.parse().unwrap())
+        .collect();
+    assert_eq!(cols[2], 0.0);
+    assert_eq!(cols[6], 1.0, "radius");
+    assert!(cols[0] > 1.0 && cols[0] < 29.0 && cols[1] > 1.0 && cols[1] < 29.0);
+    // The restart continues (exactly in physics; per-disc clocks are not kept in 2D yet).
+    ok(&edmd(
+        &[
+            "run",
+            "f-r.json",
+            "-q",
+            "--until",
+            "12",
+            "--summary",
+            "s.json",
+        ],
+        &d,
+    ));
+    assert_eq!(json(&d.join("s.json"))["time"], 12.0);
+    ok(&edmd(&["render", &fig1, "--at", "2", "-o", "f.png"], &d));
+    ok(&edmd(
+        &[
+            "render",
+            &fig1,
+            "--animate",
+            "f.gif",
+            "--to",
+            "3",
+            "--frames",
+            "4",
+        ],
+        &d,
+    ));
+    ok(&edmd(&["view", "f.gsd", "-o", "f.html"], &d));
+    assert!(std::fs::read(d.join("f.png"))
+        .unwrap()
+        .starts_with(b"\x89PNG"));
+    assert!(std::fs::read_to_string(d.join("f.html"))
+        .unwrap()
+        .contains("\"dimension\":2"));
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+#[test]
 fn view_plays_in_headless_chromium() {
     // Installs Chromium from Debian if missing; skips with a reason where that is impossible.
     let script = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/view_chromium.sh");
