@@ -158,6 +158,31 @@ impl Tally {
         }
     }
 
+    /// The tally of the interval since the snapshot `before` of this same tally (sums are
+    /// differences, the current energy is this one's).
+    pub fn since(&self, before: &Tally) -> Tally {
+        let diff = |a: &Sum, b: &Sum| {
+            let mut s = Sum::default();
+            s.add(a.value() - b.value());
+            s
+        };
+        Tally {
+            pair_virial: diff(&self.pair_virial, &before.pair_virial),
+            wall_virial: diff(&self.wall_virial, &before.wall_virial),
+            wall_impulse: self
+                .wall_impulse
+                .iter()
+                .zip(&before.wall_impulse)
+                .map(|(a, b)| diff(a, b))
+                .collect(),
+            kinetic: self.kinetic,
+            kinetic_integral: diff(&self.kinetic_integral, &before.kinetic_integral),
+            elapsed: diff(&self.elapsed, &before.elapsed),
+            dissipated: diff(&self.dissipated, &before.dissipated),
+            reference: self.reference,
+        }
+    }
+
     /// Time-averaged kinetic energy.
     pub fn mean_kinetic(&self) -> f64 {
         let t = self.elapsed.value();

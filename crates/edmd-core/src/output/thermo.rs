@@ -13,7 +13,7 @@
 
 use crate::error::{EdmdError, Result};
 use crate::io::AtomicFile;
-use crate::observe::{Sum, Tally};
+use crate::observe::Tally;
 use std::io::Write;
 use std::path::Path;
 
@@ -85,27 +85,8 @@ impl ThermoLog {
     }
 }
 
-fn diff(a: &Sum, b: &Sum) -> Sum {
-    let mut s = Sum::default();
-    s.add(a.value() - b.value());
-    s
-}
-
 /// The tally of the interval between two snapshots `before` and `now` of a running tally, so
 /// that an engine's observables (pressure …) can be evaluated over one interval.
 pub fn interval(now: &Tally, before: &Tally) -> Tally {
-    Tally {
-        pair_virial: diff(&now.pair_virial, &before.pair_virial),
-        wall_virial: diff(&now.wall_virial, &before.wall_virial),
-        wall_impulse: now
-            .wall_impulse
-            .iter()
-            .zip(&before.wall_impulse)
-            .map(|(a, b)| diff(a, b))
-            .collect(),
-        kinetic: now.kinetic,
-        kinetic_integral: diff(&now.kinetic_integral, &before.kinetic_integral),
-        elapsed: diff(&now.elapsed, &before.elapsed),
-        dissipated: diff(&now.dissipated, &before.dissipated),
-    }
+    now.since(before)
 }
