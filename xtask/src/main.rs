@@ -33,6 +33,7 @@ fn main() -> ExitCode {
         ["validate"] => validate::run(quick, only),
         ["study", "restitution"] => study::restitution(quick),
         ["study", "numerics"] => study::numerics(quick),
+        ["study", "lyapunov"] => study::lyapunov::lyapunov(quick),
         _ => {
             eprintln!("{USAGE}");
             return ExitCode::from(2);

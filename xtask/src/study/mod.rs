@@ -3,6 +3,7 @@
 //! runs and extreme inputs, `docs/numerics.md`).
 
 mod column;
+pub mod lyapunov;
 mod numerics;
 mod restitution;
 
