@@ -127,46 +127,54 @@ fn grazing(p_offset: f64) -> (System, f64) {
 }
 
 #[test]
-fn grazing_hit_1e_minus_12_inside_the_diameter_kicks_by_the_exact_tiny_normal_velocity() {
-    let (s, p) = grazing(-1e-12);
-    assert!(p < 2.0);
-    let mut sim = Simulation::new(Discs::new(&s, Elastic).unwrap(), EventHeap::new(), (), 0.0);
-    let e = loop {
-        let e = sim.step(f64::INFINITY).unwrap();
-        if e.is_collision() {
-            break e;
-        }
-    };
-    assert_eq!((e.kind, e.i, e.j), (EventKind::Pair, 0, 1));
-    // Exact: the offset along x at contact is w = √((2 − p)(2 + p)) (2 − p is exact), the
-    // contact time 4 − w, and disc 0 leaves with (u·n) n = −(w/4) (w, p).
-    let w = ((2.0 - p) * (2.0 + p)).sqrt();
-    assert!((w - 2e-6).abs() < 1e-8, "w = {w}");
-    assert!((e.time - (4.0 - w)).abs() < 1e-9, "t = {}", e.time);
-    let v0 = sim.model.discs()[0].v;
-    let v1 = sim.model.discs()[1].v;
-    let exact = Vec2::new(-w * w / 4.0, -w * p / 4.0);
-    // The normal speed is w/2 ≈ 1e-6; the discriminant b² − ac = 4 − p² ≈ 4e-12 is computed
-    // from |d|² ≈ 20 with an absolute error of ~ulp(20) = 3.6e-15, so the contact point (and
-    // with it the kick) carries a relative error of ~ulp(20)/(2 · 4e-12) ≈ 5e-4.
-    let rel = (v0 - exact).norm() / exact.norm();
-    assert!(
-        rel < 2e-3,
-        "v0 = {v0:?}, exact {exact:?}, relative error {rel:e}"
-    );
-    // Whatever the contact point, the collision itself is exact to rounding: the kick is along
-    // the line of centres, momentum and energy are kept.
-    let d = sim.model.separation(0, 1, e.time);
-    assert!((d.x * v0.y - d.y * v0.x).abs() < 1e-15 * d.norm() * v0.norm());
-    let p1 = v0 + v1;
-    assert!(
-        (p1 - Vec2::new(-1.0, 0.0)).norm() < 1e-16,
-        "momentum {p1:?}"
-    );
-    let k1 = v0.norm_squared() + v1.norm_squared();
-    assert!((k1 - 1.0).abs() < 4e-16, "2K = {k1}");
-    // Disc 1 goes on nearly undeflected.
-    assert!((v1 - Vec2::new(-1.0, 0.0)).norm() < 2e-6);
+fn grazing_hits_1e_minus_12_to_1e_minus_8_inside_the_diameter_kick_by_the_tiny_normal_velocity() {
+    for offset in [1e-12, 3e-12, 1e-11, 1e-10, 1e-9, 1e-8] {
+        let (s, p) = grazing(-offset);
+        assert!(p < 2.0);
+        let mut sim = Simulation::new(Discs::new(&s, Elastic).unwrap(), EventHeap::new(), (), 0.0);
+        let e = loop {
+            let e = sim.step(f64::INFINITY).unwrap();
+            if e.is_collision() {
+                break e;
+            }
+        };
+        assert_eq!(
+            (e.kind, e.i, e.j),
+            (EventKind::Pair, 0, 1),
+            "offset {offset:e}"
+        );
+        // Exact: the offset along x at contact is w = √((2 − p)(2 + p)) (2 − p is exact), the
+        // contact time 4 − w, and disc 0 leaves with (u·n) n = −(w/4) (w, p).
+        let w2 = (2.0 - p) * (2.0 + p);
+        let w = w2.sqrt();
+        let v0 = sim.model.discs()[0].v;
+        let v1 = sim.model.discs()[1].v;
+        let exact = Vec2::new(-w * w / 4.0, -w * p / 4.0);
+        // The normal speed is w/2 (1e-6 for an offset of 1e-12). The discriminant
+        // b² − ac = w² is the difference of two numbers near 16 computed from |d|² ≈ 20, so
+        // it carries an absolute error of up to ~ulp(20) = 3.6e-15: the contact point, and
+        // with it the kick, have a relative error of up to ulp(20) / (2 w²) (5e-4 at 1e-12).
+        let bound = 2.0 * 3.6e-15 / (2.0 * w2);
+        let rel = (v0 - exact).norm() / exact.norm();
+        assert!(
+            rel < bound,
+            "offset {offset:e}: v0 = {v0:?}, exact {exact:?}, relative error {rel:e} > {bound:e}"
+        );
+        assert!((e.time - (4.0 - w)).abs() < bound * w, "t = {}", e.time);
+        // Whatever the contact point, the collision itself is exact to rounding: the kick is
+        // along the line of centres, momentum and energy are kept.
+        let d = sim.model.separation(0, 1, e.time);
+        assert!((d.x * v0.y - d.y * v0.x).abs() < 1e-15 * d.norm() * v0.norm());
+        let p1 = v0 + v1;
+        assert!(
+            (p1 - Vec2::new(-1.0, 0.0)).norm() < 1e-16,
+            "momentum {p1:?}"
+        );
+        let k1 = v0.norm_squared() + v1.norm_squared();
+        assert!((k1 - 1.0).abs() < 4e-16, "2K = {k1}");
+        // Disc 1 goes on nearly undeflected.
+        assert!((v1 - Vec2::new(-1.0, 0.0)).norm() < 1.01 * w / 2.0);
+    }
 }
 
 #[test]
@@ -343,19 +351,32 @@ fn a_velocity_perturbed_by_1e_minus_15_grows_exponentially_while_an_exact_copy_s
     s2.positions = (0..100).map(|i| eq.model.position(i, 0.0)).collect();
     s2.velocities = eq.model.discs().iter().map(|d| d.v).collect();
     let twin = Discs::new(&s2, Elastic).unwrap();
-    s2.velocities[0].x *= 1.0 + 1e-15;
+    // 10⁻¹⁵ of the rms speed √2.
+    s2.velocities[0].x += 1e-15 * std::f64::consts::SQRT_2;
     let kicked = Discs::new(&s2, Elastic).unwrap();
     let d0 = phase_distance(&twin, &kicked, 0.0);
-    assert!(d0 > 0.0 && d0 < 1e-14, "d0 = {d0:e}");
-    let run = |m: Discs<Elastic>| {
+    assert!(d0 > 1e-15 && d0 < 2e-15, "d0 = {d0:e}");
+    let run = |m: Discs<Elastic>, t: f64| {
         let mut sim = Simulation::new(m, EventHeap::new(), (), 0.0).with_rebase_every(u64::MAX);
-        sim.run(Stop::Time(10.0));
+        sim.run(Stop::Time(t));
         sim.model
     };
-    let (a, b, c) = (run(twin.clone()), run(kicked), run(twin));
-    assert_eq!(phase_distance(&a, &c, 10.0), 0.0, "runs are deterministic");
-    let d = phase_distance(&a, &b, 10.0);
-    // About 20 collisions per disc by t = 10: a growth of e^(λ·20) with λ ≈ 1.4 per collision
-    // per disc (docs/numerics.md) takes 1e-15 to far above 1e-6.
-    assert!(d > 1e-6, "separation at t = 10: {d:e} from {d0:e}");
+    let a = run(twin.clone(), 20.0);
+    assert_eq!(
+        phase_distance(&a, &run(twin.clone(), 20.0), 20.0),
+        0.0,
+        "runs are deterministic"
+    );
+    let d10 = phase_distance(&run(twin.clone(), 10.0), &run(kicked.clone(), 10.0), 10.0);
+    let d20 = phase_distance(&a, &run(kicked, 20.0), 20.0);
+    // ν ≈ 1.2 collisions per disc per unit time; the separation grows like e^(λ t) with
+    // λ ≈ 1.4 per unit time (docs/numerics.md): ~10⁶ per 10 time units, from 10⁻¹⁵ to ~10⁻³
+    // by t = 20, still far below σ.
+    let rate10 = (d10 / d0).ln() / 10.0;
+    let rate = (d20 / d10).ln() / 10.0;
+    assert!(
+        (0.7..2.5).contains(&rate) && (0.7..2.5).contains(&rate10),
+        "growth rates {rate10}, {rate} (δ = {d0:e}, {d10:e}, {d20:e})"
+    );
+    assert!(d20 > 1e-6 && d20 < 0.1, "δ(20) = {d20:e}");
 }
