@@ -105,8 +105,8 @@ fn hexagonal_start_at_area_fraction_0_89_runs_1e5_collisions_without_overlap_or_
     let t1 = sim.now();
     assert_eq!(sim.run(Stop::Collisions(20_000)), Status::Completed);
     assert!(sim.now() > t1, "time did not advance: {t1} → {}", sim.now());
-    // 120 000 collisions of 400 discs take a time of order one (measured ≈ 1.6); a stall would
-    // have them at one instant.
+    // 120 000 collisions of 400 discs take a time of order one (measured 5.02, ν ≈ 120 per
+    // disc per unit time); a stall would have them at one instant.
     assert!(sim.now() > 0.1, "t = {}", sim.now());
     let e1 = sim.model.kinetic_energy();
     assert!(((e1 - e0) / e0).abs() < 1e-12, "energy {e0} → {e1}");
