@@ -5,6 +5,10 @@
 //!   `docs/validation.md` with figures under `docs/figures/`.
 //! - `cargo xtask study restitution [--quick]`: the effective-restitution study of a chain
 //!   hitting a wall (`docs/restitution.md`).
+//! - `cargo xtask study numerics [--quick]`: 10⁸ elastic collisions and absolute times near
+//!   10¹² (`docs/numerics-runs.md`).
+//! - `cargo xtask study lyapunov [--quick]`: how fast round-off grows in a disc fluid
+//!   (`docs/lyapunov-runs.md`).
 //! - `cargo xtask study numerics [--quick]`: 10⁸-collision runs and absolute times near 10¹²
 //!   (`docs/numerics-runs.md`, discussed in `docs/numerics.md`).
 
@@ -18,7 +22,8 @@ use std::process::ExitCode;
 
 const USAGE: &str = "usage: cargo xtask validate [--quick] [--only=CASE-SUBSTRING]
        cargo xtask study restitution [--quick]
-       cargo xtask study numerics [--quick]";
+       cargo xtask study numerics [--quick]
+       cargo xtask study lyapunov [--quick]";
 
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
