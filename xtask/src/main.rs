@@ -9,8 +9,6 @@
 //!   10¹² (`docs/numerics-runs.md`).
 //! - `cargo xtask study lyapunov [--quick]`: how fast round-off grows in a disc fluid
 //!   (`docs/lyapunov-runs.md`).
-//! - `cargo xtask study numerics [--quick]`: 10⁸-collision runs and absolute times near 10¹²
-//!   (`docs/numerics-runs.md`, discussed in `docs/numerics.md`).
 
 // Shared by the validation cases and the studies; not every style is used by every job.
 #[allow(dead_code)]
