@@ -52,15 +52,69 @@ impl<R: CollisionRule> Discs<R> {
     pub fn new(system: &System, rule: R) -> Result<Self> {
         system.check()?;
         let domain = system.domain;
+        let positions: Vec<Vec2> = system.positions.iter().map(|r| domain.wrap(*r)).collect();
+        Ok(Self::assemble(
+            system,
+            &positions,
+            &vec![0.0; positions.len()],
+            0.0,
+            rule,
+        ))
+    }
+
+    /// Rebuilds the model of a restart: `system.positions[k]` is disc k's position at its own
+    /// clock `clocks[k]` (current origin) and `now` the time the run stopped. Positions are
+    /// taken as they are (no wrapping: they are the engine's own state, and a wrap would change
+    /// their last bits), and each disc joins the cell it occupies at `now`, so the continuation
+    /// predicts exactly the events an uninterrupted run would.
+    pub fn restored(system: &System, rule: R, clocks: &[f64], now: f64) -> Result<Self> {
+        if clocks.len() != system.positions.len() {
+            return Err(edmd_core::EdmdError::scene(
+                "restart.clocks",
+                format!(
+                    "has {} entries but there are {} discs",
+                    clocks.len(),
+                    system.positions.len()
+                ),
+            ));
+        }
+        if let Some((k, &t)) = clocks.iter().enumerate().find(|(_, &t)| !(t <= now)) {
+            return Err(edmd_core::EdmdError::scene(
+                format!("restart.clocks[{k}]"),
+                format!("clock {t} lies after the restart time {now}"),
+            ));
+        }
+        // Overlaps and walls are judged where the discs are at `now`, not at their clocks.
+        let at_now = System {
+            positions: system
+                .positions
+                .iter()
+                .zip(&system.velocities)
+                .zip(clocks)
+                .map(|((r, v), &t)| *r + *v * (now - t))
+                .collect(),
+            ..system.clone()
+        };
+        at_now.check()?;
+        Ok(Self::assemble(system, &system.positions, clocks, now, rule))
+    }
+
+    /// Discs at `positions` with `clocks`, each in the cell of its position at `now`.
+    fn assemble(system: &System, positions: &[Vec2], clocks: &[f64], now: f64, rule: R) -> Self {
+        let domain = system.domain;
         let radius = system.radius;
         let sigma = 2.0 * radius;
-        let n = system.positions.len();
+        let n = positions.len();
         let mut grid = Grid::new(&domain, sigma, 4 * n + 16);
-        let discs: Vec<Disc> = system
-            .positions
+        let discs: Vec<Disc> = positions
             .iter()
             .zip(&system.velocities)
-            .map(|(r, v)| Particle::new(domain.wrap(*r), *v))
+            .zip(clocks)
+            .map(|((r, v), &t)| {
+                let mut d = Particle::new(*r, *v);
+                d.t = t;
+                d
+            })
             .collect();
         let mut links = vec![
             Link {
@@ -74,12 +128,12 @@ impl<R: CollisionRule> Discs<R> {
         ];
         // Insert in reverse so that each cell lists its discs in increasing index order.
         for i in (0..n).rev() {
-            let r = discs[i].r;
+            let r = discs[i].position_at(now);
             let c = grid.join([grid.axes[0].cell_of(r.x), grid.axes[1].cell_of(r.y)]);
             grid.insert(&mut links, i as u32, c);
         }
         let range = [0, 1].map(|a| domain.centre_range(a, radius));
-        Ok(Self {
+        Self {
             discs,
             links,
             grid,
@@ -89,7 +143,13 @@ impl<R: CollisionRule> Discs<R> {
             mass: system.mass,
             range,
             rule,
-        })
+        }
+    }
+
+    /// Restores the collision rule's history (a restart).
+    pub fn with_history(mut self, history: &[f64]) -> Self {
+        self.rule.set_history(history);
+        self
     }
 
     /// The discs (positions at their own clocks).
@@ -566,6 +626,17 @@ impl<R: CollisionRule> Model for Discs<R> {
 
 impl<R: CollisionRule> Engine for Discs<R> {
     const DIM: usize = 2;
+
+    /// Each disc's position at its own clock, the clocks and the rule's history: everything a
+    /// bit-identical continuation needs.
+    fn state(&self, _now: f64) -> edmd_core::runner::EngineState {
+        edmd_core::runner::EngineState {
+            positions: Value::Array(self.discs.iter().map(|d| json!([d.r.x, d.r.y])).collect()),
+            velocities: self.velocities_json(),
+            clocks: self.discs.iter().map(|d| d.t).collect(),
+            history: self.rule.history().map(<[f64]>::to_vec),
+        }
+    }
 
     fn wall_names(&self) -> &'static [&'static str] {
         &WALL_NAMES

@@ -118,9 +118,9 @@ pub struct Scene {
     /// What the run writes (trajectories, thermo log, restart files; `docs/outputs.md`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub output: Option<edmd_core::output::OutputSpec>,
-    /// The restart block `edmd run` writes. The 2D engine does not keep per-disc clocks in its
-    /// restart files yet: they hold the synchronised state at `time`, so a continuation is exact
-    /// physics but not bit-identical; the block is accepted and checked, not used.
+    /// The restart block `edmd run` writes: with it, `positions` are the discs' positions at
+    /// their own `clocks`, and the run continues bit for bit where the one that wrote it
+    /// stopped (`docs/outputs.md`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub restart: Option<edmd_core::output::RestartSpec>,
 }
@@ -134,6 +134,8 @@ pub struct Prepared {
     pub rule: RuleChoice,
     /// How to run.
     pub options: RunOptions,
+    /// The restart block, if the scene continues a run.
+    pub restart: Option<edmd_core::output::RestartSpec>,
 }
 
 fn to_vec2(xs: &[[f64; 2]]) -> Vec<Vec2> {
@@ -208,8 +210,13 @@ impl Scene {
             positions,
             velocities,
         };
-        system.check()?;
         let n = system.positions.len();
+        match &self.restart {
+            // Positions at different clocks: overlaps are judged at the restart time when the
+            // model is rebuilt (`Discs::restored`).
+            Some(r) => r.validate(n)?,
+            None => system.check()?,
+        }
         let rule = RuleChoice::new(
             self.restitution,
             self.wall_restitution,
@@ -233,12 +240,16 @@ impl Scene {
             start_time: start,
             events_csv: None,
             rule: String::new(),
-            resume: None,
+            resume: self
+                .restart
+                .as_ref()
+                .map(edmd_core::output::RestartSpec::resume),
         };
         Ok(Prepared {
             system,
             rule,
             options,
+            restart: self.restart.clone(),
         })
     }
 
@@ -337,7 +348,17 @@ impl RuleVisitor for Build<'_> {
         let p = self.prepared;
         let mut options = p.options;
         options.rule = rule.describe();
-        runner::run_with(Discs::new(&p.system, rule)?, &options, self.outputs)
+        let discs = match &p.restart {
+            Some(r) => {
+                let d = Discs::restored(&p.system, rule, &r.clocks, r.now)?;
+                match r.history_values() {
+                    Some(h) => d.with_history(&h),
+                    None => d,
+                }
+            }
+            None => Discs::new(&p.system, rule)?,
+        };
+        runner::run_with(discs, &options, self.outputs)
     }
 }
 

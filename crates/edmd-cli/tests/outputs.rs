@@ -53,6 +53,21 @@ const TC_SCENE: &str = r#"{
   "stop": {"time": 40.0}
 }"#;
 
+/// Inelastic discs with the TC model in a box periodic along x and walled along y: the
+/// restart must carry clocks, cells, wraps and the rule's history.
+const TC_SCENE_2D: &str = r#"{
+  "dimension": 2,
+  "box": {"size": [14.0, 12.0], "x": "periodic", "y": "walls"},
+  "radius": 0.5,
+  "restitution": 0.95,
+  "wall_restitution": 0.9,
+  "collapse": {"model": "tc", "tc": 0.05},
+  "generate": {"count": 60, "positions": "random",
+               "velocities": {"maxwell": {"temperature": 1.0}}},
+  "seed": 11,
+  "stop": {"time": 40.0}
+}"#;
+
 /// The state part of a restart file (everything but the stop and outputs).
 fn state(v: &Value) -> Value {
     serde_json::json!({
@@ -67,13 +82,25 @@ fn state(v: &Value) -> Value {
 #[test]
 fn a_restart_continues_the_run_bit_for_bit() {
     for scheduler in ["queue", "heap", "calendar", "all-pairs"] {
-        restart_with(scheduler);
+        restart_with(TC_SCENE, scheduler);
     }
 }
 
-fn restart_with(scheduler: &str) {
-    let d = dir(&format!("restart-{scheduler}"));
-    let mut scene: Value = serde_json::from_str(TC_SCENE).unwrap();
+#[test]
+fn a_two_dimensional_restart_continues_the_run_bit_for_bit() {
+    for scheduler in ["queue", "heap", "calendar", "all-pairs"] {
+        restart_with(TC_SCENE_2D, scheduler);
+    }
+}
+
+fn restart_with(text: &str, scheduler: &str) {
+    let dim = if text.contains("\"dimension\": 2") {
+        2
+    } else {
+        1
+    };
+    let d = dir(&format!("restart-{dim}d-{scheduler}"));
+    let mut scene: Value = serde_json::from_str(text).unwrap();
     scene["scheduler"] = scheduler.into();
     std::fs::write(d.join("tc.json"), scene.to_string()).unwrap();
     // A: in one go, with a trajectory (frames must not change the events).
