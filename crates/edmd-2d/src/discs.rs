@@ -78,7 +78,7 @@ impl<R: CollisionRule> Discs<R> {
                 ),
             ));
         }
-        if let Some((k, &t)) = clocks.iter().enumerate().find(|(_, &t)| !(t <= now)) {
+        if let Some((k, &t)) = clocks.iter().enumerate().find(|(_, &t)| t.is_nan() || t > now) {
             return Err(edmd_core::EdmdError::scene(
                 format!("restart.clocks[{k}]"),
                 format!("clock {t} lies after the restart time {now}"),
