@@ -5,7 +5,10 @@
 //!   `docs/validation.md` with figures under `docs/figures/`.
 //! - `cargo xtask study restitution [--quick]`: the effective-restitution study of a chain
 //!   hitting a wall (`docs/restitution.md`).
+//! - `cargo xtask bench [--quick]`: collisions per second and bytes per particle
+//!   (`docs/performance.md`).
 
+mod bench;
 // Shared by the validation cases and the studies; not every style is used by every job.
 #[allow(dead_code)]
 mod plot;
@@ -15,7 +18,8 @@ mod validate;
 use std::process::ExitCode;
 
 const USAGE: &str = "usage: cargo xtask validate [--quick]
-       cargo xtask study restitution [--quick]";
+       cargo xtask study restitution [--quick]
+       cargo xtask bench [--quick]";
 
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
@@ -28,6 +32,8 @@ fn main() -> ExitCode {
     let result = match words.as_slice() {
         ["validate"] => validate::run(quick),
         ["study", "restitution"] => study::restitution(quick),
+        ["bench", rest @ ..] if args.iter().any(|a| a == "--one") => bench::one(rest),
+        ["bench"] => bench::run(quick),
         _ => {
             eprintln!("{USAGE}");
             return ExitCode::from(2);

@@ -1,10 +1,15 @@
-//! Collisions per second of an elastic chain between walls (`cargo bench -p edmd-1d`).
+//! Collisions per second of an elastic chain between walls (`cargo bench -p edmd-1d`, about a
+//! minute): the lazy-deletion heap, the earliest-event queue and the calendar queue at N = 10³
+//! and 10⁵ (the 1D figure is N = 10⁵), and the all-pairs reference scan at N = 10³.
 //! Throughput is reported in elements per second = collisions per second.
 #![allow(missing_docs)] // criterion's macros generate undocumented items
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use edmd_1d::Scene;
-use edmd_core::{AllPairs, EarliestEventQueue, Elastic, EventHeap, Simulation, Stop};
+use edmd_core::{
+    AllPairs, CalendarQueue, EarliestEventQueue, Elastic, EventHeap, Scheduler, Simulation, Stop,
+};
+use std::time::Duration;
 
 fn chain_scene(n: usize) -> edmd_1d::scene::Prepared {
     let text = format!(
@@ -18,35 +23,42 @@ fn chain_scene(n: usize) -> edmd_1d::scene::Prepared {
         .expect("benchmark scene is valid")
 }
 
+/// Times batches of `k` collisions under the scheduler `make` builds, at N = 10³ and 10⁵.
+fn group<S: Scheduler<edmd_1d::Chain<Elastic>>>(
+    c: &mut Criterion,
+    name: &str,
+    make: fn() -> S,
+    k: u64,
+) {
+    let mut g = c.benchmark_group(name);
+    g.sample_size(10)
+        .warm_up_time(Duration::from_millis(300))
+        .measurement_time(Duration::from_secs(2));
+    for n in [1_000usize, 100_000] {
+        let p = chain_scene(n);
+        let mut sim = Simulation::new(p.chain(Elastic), make(), (), 0.0);
+        sim.run(Stop::Collisions(10 * n as u64)); // equilibrate
+        g.throughput(Throughput::Elements(k));
+        g.bench_with_input(BenchmarkId::from_parameter(n), &n, |b, _| {
+            b.iter(|| sim.run(Stop::Collisions(k)))
+        });
+    }
+    g.finish();
+}
+
 fn elastic_chain(c: &mut Criterion) {
-    let mut g = c.benchmark_group("elastic_chain_heap");
-    g.sample_size(20);
-    for n in [1_000usize, 100_000] {
-        let p = chain_scene(n);
-        let mut sim = Simulation::new(p.chain(Elastic), EventHeap::new(), (), 0.0);
-        sim.run(Stop::Collisions(10 * n as u64)); // equilibrate
-        let k = 200_000u64;
-        g.throughput(Throughput::Elements(k));
-        g.bench_with_input(BenchmarkId::from_parameter(n), &n, |b, _| {
-            b.iter(|| sim.run(Stop::Collisions(k)))
-        });
-    }
-    g.finish();
-    let mut g = c.benchmark_group("elastic_chain_earliest_event_queue");
-    g.sample_size(20);
-    for n in [1_000usize, 100_000] {
-        let p = chain_scene(n);
-        let mut sim = Simulation::new(p.chain(Elastic), EarliestEventQueue::new(), (), 0.0);
-        sim.run(Stop::Collisions(10 * n as u64)); // equilibrate
-        let k = 1_000_000u64;
-        g.throughput(Throughput::Elements(k));
-        g.bench_with_input(BenchmarkId::from_parameter(n), &n, |b, _| {
-            b.iter(|| sim.run(Stop::Collisions(k)))
-        });
-    }
-    g.finish();
+    group(c, "elastic_chain_heap", EventHeap::new, 200_000);
+    group(
+        c,
+        "elastic_chain_earliest_event_queue",
+        EarliestEventQueue::new,
+        1_000_000,
+    );
+    group(c, "elastic_chain_calendar", CalendarQueue::new, 1_000_000);
     let mut g = c.benchmark_group("elastic_chain_all_pairs");
-    g.sample_size(10);
+    g.sample_size(10)
+        .warm_up_time(Duration::from_millis(300))
+        .measurement_time(Duration::from_secs(2));
     let n = 1_000usize;
     let p = chain_scene(n);
     let mut sim = Simulation::new(p.chain(Elastic), AllPairs, (), 0.0);

@@ -1,22 +1,28 @@
-//! Collisions per second of equilibrated hard-disc fluids in a periodic box, N = 10⁴ and 10⁵,
-//! area fractions 0.3 and 0.6, with the event queue and the cell list. Each system starts on a
-//! hexagonal lattice and runs 20 collisions per disc to melt it before anything is timed; a
-//! timed iteration is 20 000 collisions of the same, continuing run. Two schedulers: the
-//! earliest-event queue (the CLI's default `"queue"`) and the lazy-deletion event heap. Also prints the memory
-//! per disc (disc state, cell link, cell heads and pending events).
+//! Collisions per second of equilibrated hard-disc fluids in a periodic box — the issue's
+//! figures: N = 10⁴ and 10⁵ at area fractions 0.3 and 0.6, and N = 10⁶ at 0.6 — with the cell
+//! list under the earliest-event queue (the CLI's default `"queue"`), the calendar queue and
+//! (at N = 10⁴ only) the lazy-deletion event heap; plus the all-pairs reference scan at
+//! N = 500. Each system starts on a hexagonal lattice and runs 20 collisions per disc (2 at
+//! N = 10⁶) to melt it before anything is timed; a timed iteration is 20 000 collisions of the
+//! same, continuing run. Also prints the memory per disc (disc state, cell link, cell heads and
+//! pending events).
 //!
-//! `cargo bench -p edmd-2d` (under two minutes on an idle machine).
+//! `cargo bench -p edmd-2d` (about three minutes on a loaded machine, most of it building the
+//! N = 10⁶ fluid).
 
 use criterion::{criterion_main, Criterion, SamplingMode, Throughput};
 use edmd_2d::generate::{box_for_area_fraction, lattice_positions, Placement};
 use edmd_2d::{Boundary, Discs, Domain, System};
-use edmd_core::{EarliestEventQueue, Elastic, EventHeap, Model, Scheduler, Simulation, Stop};
+use edmd_core::{
+    AllPairs, CalendarQueue, EarliestEventQueue, Elastic, EventHeap, Model, Scheduler, Simulation,
+    Stop,
+};
 use std::time::{Duration, Instant};
 
 const BATCH: u64 = 20_000;
 
-/// An equilibrated fluid (as a model with clocks on a fresh origin).
-fn fluid(n: usize, phi: f64) -> Discs<Elastic> {
+/// An equilibrated fluid (as a model with clocks on a fresh origin), `eq` collisions per disc.
+fn fluid(n: usize, phi: f64, eq: u64) -> Discs<Elastic> {
     let boundary = [Boundary::Periodic; 2];
     let size = box_for_area_fraction(boundary, 1.0, n, phi, Placement::Hexagonal)
         .expect("a hexagonal box at φ ≤ 0.6");
@@ -34,7 +40,7 @@ fn fluid(n: usize, phi: f64) -> Discs<Elastic> {
     };
     let model = Discs::new(&system, Elastic).expect("a valid system");
     let mut sim = Simulation::new(model, EarliestEventQueue::new(), (), 0.0);
-    sim.run(Stop::Collisions(20 * n as u64));
+    sim.run(Stop::Collisions(eq * n as u64));
     sim.rebase();
     sim.model
 }
@@ -85,13 +91,36 @@ fn bench(c: &mut Criterion) {
         .warm_up_time(Duration::from_millis(300))
         .measurement_time(Duration::from_secs(2))
         .throughput(Throughput::Elements(BATCH));
-    for n in [10_000usize, 100_000] {
-        for phi in [0.3, 0.6] {
-            let model = fluid(n, phi);
-            let model = measure(&mut group, model, EarliestEventQueue::new(), phi);
+
+    for (n, phi, eq) in [
+        (10_000usize, 0.3, 20),
+        (10_000, 0.6, 20),
+        (100_000, 0.3, 20),
+        (100_000, 0.6, 20),
+        (1_000_000, 0.6, 2),
+    ] {
+        let model = fluid(n, phi, eq);
+        let model = measure(&mut group, model, EarliestEventQueue::new(), phi);
+        let model = measure(&mut group, model, CalendarQueue::new(), phi);
+        if n == 10_000 {
             measure(&mut group, model, EventHeap::new(), phi);
         }
     }
+    group.finish();
+    // The O(N²) reference: each step predicts all N (N − 1) / 2 pairs.
+    let mut group = c.benchmark_group("discs_all_pairs");
+    group
+        .sample_size(10)
+        .sampling_mode(SamplingMode::Flat)
+        .warm_up_time(Duration::from_millis(200))
+        .measurement_time(Duration::from_secs(2));
+    let n = 500;
+    let mut sim = Simulation::new(fluid(n, 0.6, 5), AllPairs, (), 0.0);
+    let k = 200;
+    group.throughput(Throughput::Elements(k));
+    group.bench_function(format!("all-pairs/N={n}/phi=0.6"), |b| {
+        b.iter(|| sim.run(Stop::Collisions(k)))
+    });
     group.finish();
 }
 

@@ -55,6 +55,10 @@ impl<R: CollisionRule> Discs<R> {
         let radius = system.radius;
         let sigma = 2.0 * radius;
         let n = system.positions.len();
+        // Cells as small as allowed (one diameter and a margin) at every density: measured with
+        // callgrind at N = 10⁴, cells 1.5σ wide cost 6 % (φ = 0.3) and 17 % (φ = 0.6) more
+        // instructions per collision, 2σ 23 % more at φ = 0.3 — the extra candidates cost more
+        // than the crossings they save (docs/performance.md).
         let mut grid = Grid::new(&domain, sigma, 4 * n + 16);
         let discs: Vec<Disc> = system
             .positions
@@ -268,11 +272,11 @@ impl<R: CollisionRule> Discs<R> {
         best.map(|(t, code)| self.crossing(t, i, code))
     }
 
-    /// The next crossing of an inner cell face by disc `i`.
+    /// The next crossing of an inner cell face by disc `i`, which is in cell `c` (passed in:
+    /// splitting the cell index costs two integer divisions, done once per prediction).
     #[inline]
-    fn cell_crossing_event(&self, i: usize) -> Option<Event> {
+    fn cell_crossing_event(&self, i: usize, c: [u32; 2]) -> Option<Event> {
         let d = &self.discs[i];
-        let c = self.grid.split(self.links[i].cell);
         let mut best: Option<(f64, u32)> = None;
         for (a, ax) in self.grid.axes.iter().enumerate() {
             if ax.n < 2 {
@@ -294,15 +298,14 @@ impl<R: CollisionRule> Discs<R> {
         best.map(|(t, code)| self.crossing(t, i, code))
     }
 
-    /// The axes on which disc `i` is in the outermost cell it is moving towards. Only there can
+    /// The axes on which disc `i` (in cell `c`) is in the outermost cell it is moving towards. Only there can
     /// it reach a wall or the periodic edge before its next cell crossing (a cell is wider than
     /// a diameter, so the last inner face lies before L − R), so the queue is given boundary
     /// events only for these axes; entering such a cell adds them (`predict_regrouped`). This
     /// keeps about one event per prediction out of the queue in a large box. The all-pairs
     /// scan reports every boundary event; the times are the same bits either way.
     #[inline]
-    fn outer_axes(&self, i: usize) -> [bool; 2] {
-        let c = self.grid.split(self.links[i].cell);
+    fn outer_axes(&self, i: usize, c: [u32; 2]) -> [bool; 2] {
         let v = self.discs[i].v;
         [0, 1].map(|a| {
             let ax = &self.grid.axes[a];
@@ -318,17 +321,73 @@ impl<R: CollisionRule> Discs<R> {
         e
     }
 
-    /// Reports the pairs of disc `i` with every disc in the cells `xs` × `ys`.
+    /// Reports the pairs of disc `i` (in cell `ci`) with every disc in the cells `xs` × `ys`.
+    ///
+    /// This is the hot loop of every prediction (about 7 candidates at φ = 0.6), so the work
+    /// that depends only on the cell — its image shift, disc `i`'s own state — is done once per
+    /// cell, not once per candidate as [`Discs::cell_pair`] does. The arithmetic of each pair is
+    /// exactly `cell_pair`'s (same operand order, same shift bits), so the times are the same
+    /// bits and the schedulers still agree with the all-pairs scan.
     #[inline]
-    fn pairs_in<F: FnMut(Event)>(&self, i: usize, xs: &[u32], ys: &[u32], sink: &mut F) {
+    fn pairs_in<F: FnMut(Event)>(
+        &self,
+        i: usize,
+        ci: [u32; 2],
+        xs: &[u32],
+        ys: &[u32],
+        sink: &mut F,
+    ) {
+        let axes = &self.grid.axes;
+        if axes[0].mode == AxisMode::Images || axes[1].mode == AxisMode::Images {
+            // A box under three diameters wide: every image is tried, the slow general path.
+            for &cy in ys {
+                for &cx in xs {
+                    let mut j = self.grid.head[self.grid.join([cx, cy]) as usize];
+                    while j != NONE {
+                        let ju = j as usize;
+                        if ju != i {
+                            if let Some(e) = self.cell_pair(i, ju) {
+                                sink(e);
+                            }
+                        }
+                        j = self.links[ju].next;
+                    }
+                }
+            }
+            return;
+        }
+        // Shift to add when `i` is the lower index (`shift(c_i, c_j)`) and when it is the
+        // higher (`shift(c_j, c_i)`), each computed as `cell_pair` would.
+        let shift = |a: usize, cj: u32| -> (f64, f64) {
+            let ax = &axes[a];
+            if ax.mode == AxisMode::Cells {
+                (ax.shift(ci[a], cj), ax.shift(cj, ci[a]))
+            } else {
+                (0.0, 0.0)
+            }
+        };
+        let me = self.discs[i];
+        let sigma = self.sigma;
         for &cy in ys {
+            let (sy_lo, sy_hi) = shift(1, cy);
             for &cx in xs {
+                let (sx_lo, sx_hi) = shift(0, cx);
                 let mut j = self.grid.head[self.grid.join([cx, cy]) as usize];
                 while j != NONE {
                     let ju = j as usize;
+                    let other = &self.discs[ju];
                     if ju != i {
-                        if let Some(e) = self.cell_pair(i, ju) {
-                            sink(e);
+                        let (lo, hi, s) = if i < ju {
+                            (&me, other, Vec2::new(sx_lo, sy_lo))
+                        } else {
+                            (other, &me, Vec2::new(sx_hi, sy_hi))
+                        };
+                        let t0 = lo.t.max(hi.t);
+                        let d = (hi.position_at(t0) - lo.position_at(t0)) + s;
+                        let u = hi.v - lo.v;
+                        if let Some(dt) = contact_time(d, u, sigma) {
+                            let (a, b) = if i < ju { (i, ju) } else { (ju, i) };
+                            sink(Event::pair(t0 + dt, a, lo.count, b, hi.count));
                         }
                     }
                     j = self.links[ju].next;
@@ -463,15 +522,15 @@ impl<R: CollisionRule> Model for Discs<R> {
         let c = self.grid.split(self.links[i].cell);
         let (xs, nx) = self.grid.axes[0].neighbours(c[0]);
         let (ys, ny) = self.grid.axes[1].neighbours(c[1]);
-        self.pairs_in(i, &xs[..nx], &ys[..ny], sink);
-        let outer = self.outer_axes(i);
+        self.pairs_in(i, c, &xs[..nx], &ys[..ny], sink);
+        let outer = self.outer_axes(i, c);
         if let Some(e) = self.wall_event(i, outer) {
             sink(e);
         }
         if let Some(e) = self.wrap_event(i, outer) {
             sink(e);
         }
-        if let Some(e) = self.cell_crossing_event(i) {
+        if let Some(e) = self.cell_crossing_event(i, c) {
             sink(e);
         }
     }
@@ -486,12 +545,12 @@ impl<R: CollisionRule> Model for Discs<R> {
             let (others, no) = self.grid.axes[o].neighbours(c[o]);
             let line = [b];
             if a == 0 {
-                self.pairs_in(i, &line, &others[..no], sink);
+                self.pairs_in(i, c, &line, &others[..no], sink);
             } else {
-                self.pairs_in(i, &others[..no], &line, sink);
+                self.pairs_in(i, c, &others[..no], &line, sink);
             }
         }
-        let outer = self.outer_axes(i);
+        let outer = self.outer_axes(i, c);
         if outer[a] {
             // Just entered the outermost cell: the wall or the edge ahead is now reachable.
             if let Some(e) = self.wall_event(i, outer) {
@@ -501,7 +560,7 @@ impl<R: CollisionRule> Model for Discs<R> {
                 sink(e);
             }
         }
-        if let Some(e) = self.cell_crossing_event(i) {
+        if let Some(e) = self.cell_crossing_event(i, c) {
             sink(e);
         }
     }

@@ -89,21 +89,18 @@ impl Event {
         self.kind != EventKind::Crossing
     }
 
-    /// The ordering key `(time, i, kind, j)`.
+    /// The tie-break after the time: `(i, kind)` packed in one integer, then `j`. Pair
+    /// indices and wall or face numbers are `u32`, the kind two bits.
     #[inline]
-    fn key(&self) -> (ordered_float::OrderedFloat<f64>, u32, EventKind, u32) {
-        (
-            ordered_float::OrderedFloat(self.time),
-            self.i,
-            self.kind,
-            self.j,
-        )
+    fn tie(&self) -> (u64, u32) {
+        ((u64::from(self.i) << 2) | self.kind as u64, self.j)
     }
 }
 
 impl Eq for Event {}
 
 impl PartialOrd for Event {
+    #[inline]
     fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
         Some(self.cmp(other))
     }
@@ -112,8 +109,25 @@ impl PartialOrd for Event {
 impl Ord for Event {
     /// Earlier first; ties by particle, kind and partner. Counters do not take part: two events
     /// with the same key describe the same physical event.
+    ///
+    /// This compare runs inside every heap sift and every prediction, so it is written out: two
+    /// float compares decide almost every call, and only exact ties look at the indices. NaN
+    /// (never a valid event time) orders after everything, equal to itself, as with
+    /// `ordered_float::OrderedFloat`; 0.0 and −0.0 are equal.
+    #[inline]
     fn cmp(&self, other: &Self) -> Ordering {
-        self.key().cmp(&other.key())
+        if self.time < other.time {
+            Ordering::Less
+        } else if self.time > other.time {
+            Ordering::Greater
+        } else {
+            let by_time = match (self.time.is_nan(), other.time.is_nan()) {
+                (false, true) => Ordering::Less,
+                (true, false) => Ordering::Greater,
+                _ => Ordering::Equal,
+            };
+            by_time.then_with(|| self.tie().cmp(&other.tie()))
+        }
     }
 }
 
@@ -131,5 +145,30 @@ mod tests {
         v.sort();
         assert_eq!(v, vec![d, c, a, b]);
         assert_eq!((a.i, a.j), (2, 3));
+    }
+
+    /// The written-out compare agrees with the documented key `(time, i, kind, j)` under
+    /// `OrderedFloat`, signed zeros and NaN included.
+    #[test]
+    fn the_fast_compare_is_the_documented_tuple_order() {
+        let key = |e: &Event| (ordered_float::OrderedFloat(e.time), e.i, e.kind, e.j);
+        let times = [-1.0, -0.0, 0.0, 0.5, 1.0, f64::INFINITY, f64::NAN];
+        let mut events = Vec::new();
+        for &t in &times {
+            for i in [0, 1, u32::MAX] {
+                for j in [0, 7, u32::MAX] {
+                    events.push(Event::wall(t, i as usize, 0, j));
+                    events.push(Event::crossing(t, i as usize, 0, j));
+                    let mut p = Event::pair(t, 0, 0, 1, 0);
+                    (p.i, p.j) = (i, j);
+                    events.push(p);
+                }
+            }
+        }
+        for a in &events {
+            for b in &events {
+                assert_eq!(a.cmp(b), key(a).cmp(&key(b)), "{a:?} vs {b:?}");
+            }
+        }
     }
 }

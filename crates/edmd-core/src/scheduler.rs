@@ -228,13 +228,17 @@ impl EarliestEventQueue {
             if first >= n {
                 break;
             }
-            let mut c = first;
-            for m in first + 1..(first + ARITY).min(n) {
-                if self.less(self.heap[m], self.heap[c]) {
-                    c = m;
+            // The children as one slice: one bounds check, not one per compare.
+            let kids = &self.heap[first..(first + ARITY).min(n)];
+            let mut best = 0;
+            let mut q = kids[0];
+            for (m, &cand) in kids.iter().enumerate().skip(1) {
+                if self.less(cand, q) {
+                    best = m;
+                    q = cand;
                 }
             }
-            let q = self.heap[c];
+            let c = first + best;
             if !self.less(q, s) {
                 break;
             }

@@ -1,0 +1,385 @@
+//! `cargo xtask bench [--quick]`: the end-to-end performance figures.
+//!
+//! Each measurement runs in a child process (this binary again, `bench --one …`), so that its
+//! peak resident memory (`VmHWM` from `/proc/self/status`) belongs to that run alone: bytes per
+//! particle are peak RSS / N, everything included (particles, cells, queue, the generator's
+//! scratch, the binary itself). The child builds an equilibrated fluid through the library,
+//! times a fixed number of collisions and prints one JSON line.
+//!
+//! The full run writes `docs/performance.md` and `docs/figures/performance.svg`; `--quick`
+//! (smaller N, shorter runs, under a minute) writes them under `target/bench/` instead, so a
+//! smoke test never overwrites the committed figures.
+
+use crate::plot::{Plot, Series, Style};
+use edmd_1d::Scene as ChainScene;
+use edmd_2d::generate::{box_for_area_fraction, lattice_positions, Placement};
+use edmd_2d::{Boundary, Discs, Domain, System};
+use edmd_core::{
+    AllPairs, CalendarQueue, EarliestEventQueue, Elastic, EventHeap, Model, Scheduler, Simulation,
+    Stop,
+};
+use serde::{Deserialize, Serialize};
+use std::fmt::Write as _;
+use std::process::Command;
+use std::time::Instant;
+
+/// One measurement, as the child prints it.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+struct Figure {
+    /// `2d` or `1d`.
+    system: String,
+    /// Scheduler name as the CLI spells it.
+    scheduler: String,
+    n: usize,
+    /// Area (2D) or line (1D) fraction.
+    phi: f64,
+    collisions: u64,
+    seconds: f64,
+    collisions_per_second: f64,
+    ns_per_collision: f64,
+    /// Peak RSS of the child, bytes.
+    peak_rss: u64,
+    bytes_per_particle: f64,
+}
+
+/// What to measure: `(system, scheduler, N, φ, equilibration collisions per particle, timed
+/// collisions)`.
+type Job = (&'static str, &'static str, usize, f64, u64, u64);
+
+fn jobs(quick: bool) -> Vec<Job> {
+    let mut v: Vec<Job> = Vec::new();
+    let sizes: &[usize] = if quick {
+        &[1_000, 10_000, 100_000]
+    } else {
+        &[1_000, 10_000, 100_000, 1_000_000]
+    };
+    for &n in sizes {
+        let eq = if n >= 1_000_000 {
+            3
+        } else if quick {
+            5
+        } else {
+            20
+        };
+        let k = if quick { 300_000 } else { 2_000_000 };
+        for phi in [0.3, 0.6] {
+            for s in ["queue", "calendar"] {
+                v.push(("2d", s, n, phi, eq, k));
+            }
+        }
+    }
+    // The lazy-deletion heap at the issue's headline size only.
+    v.push((
+        "2d",
+        "heap",
+        10_000,
+        0.6,
+        if quick { 5 } else { 20 },
+        300_000,
+    ));
+    // The O(N²) reference scan where it finishes quickly.
+    let scan: &[usize] = if quick {
+        &[250, 500, 1_000]
+    } else {
+        &[250, 500, 1_000, 2_000]
+    };
+    for &n in scan {
+        v.push(("2d", "all-pairs", n, 0.6, 5, if quick { 100 } else { 300 }));
+    }
+    let k1 = if quick { 2_000_000 } else { 20_000_000 };
+    for s in ["queue", "calendar"] {
+        v.push(("1d", s, 100_000, 0.25, 10, k1));
+    }
+    v
+}
+
+/// `cargo xtask bench [--quick]`.
+pub fn run(quick: bool) -> Result<bool, String> {
+    let exe = std::env::current_exe().map_err(|e| e.to_string())?;
+    let load_before = load_average();
+    let started = Instant::now();
+    let mut figures = Vec::new();
+    for (system, scheduler, n, phi, eq, k) in jobs(quick) {
+        let out = Command::new(&exe)
+            .args(["bench", "--one", system, scheduler])
+            .args([
+                n.to_string(),
+                phi.to_string(),
+                eq.to_string(),
+                k.to_string(),
+            ])
+            .output()
+            .map_err(|e| format!("{}: {e}", exe.display()))?;
+        if !out.status.success() {
+            return Err(format!(
+                "bench {system} {scheduler} N={n}: {}",
+                String::from_utf8_lossy(&out.stderr)
+            ));
+        }
+        let text = String::from_utf8_lossy(&out.stdout);
+        let f: Figure = serde_json::from_str(text.trim()).map_err(|e| format!("{e}: {text}"))?;
+        eprintln!(
+            "{system} {scheduler:>10} N = {n:>8} φ = {phi}: {:.3e} collisions/s, {:.0} ns, {:.0} B/particle",
+            f.collisions_per_second, f.ns_per_collision, f.bytes_per_particle
+        );
+        figures.push(f);
+    }
+    let load_after = load_average();
+    let elapsed = started.elapsed().as_secs_f64();
+    let dir = if quick {
+        crate::root().join("target/bench")
+    } else {
+        crate::root().join("docs")
+    };
+    let svg_path = if quick {
+        dir.join("performance.svg")
+    } else {
+        dir.join("figures/performance.svg")
+    };
+    crate::write(&svg_path, &plot(&figures).svg())?;
+    let md = report(&figures, quick, &load_before, &load_after, elapsed);
+    crate::write(&dir.join("performance.md"), &md)?;
+    crate::write(
+        &crate::root().join("target/bench/figures.json"),
+        &serde_json::to_string_pretty(&figures).map_err(|e| e.to_string())?,
+    )?;
+    eprintln!("wrote {}", dir.join("performance.md").display());
+    Ok(true)
+}
+
+/// The child: `bench --one SYSTEM SCHEDULER N PHI EQ K`; prints one [`Figure`] as JSON.
+pub fn one(args: &[&str]) -> Result<bool, String> {
+    let [system, scheduler, n, phi, eq, k] = args else {
+        return Err("bench --one SYSTEM SCHEDULER N PHI EQ K".into());
+    };
+    let num = |s: &str| s.parse::<f64>().map_err(|e| format!("{s}: {e}"));
+    let (n, phi, eq, k) = (num(n)? as usize, num(phi)?, num(eq)? as u64, num(k)? as u64);
+    let seconds = match *system {
+        "2d" => {
+            let model = fluid(n, phi, eq)?;
+            match *scheduler {
+                "queue" => time(model, EarliestEventQueue::new(), k),
+                "calendar" => time(model, CalendarQueue::new(), k),
+                "heap" => time(model, EventHeap::new(), k),
+                "all-pairs" => time(model, AllPairs, k),
+                s => return Err(format!("unknown scheduler {s}")),
+            }
+        }
+        "1d" => {
+            let chain = chain(n, eq)?;
+            match *scheduler {
+                "queue" => time(chain, EarliestEventQueue::new(), k),
+                "calendar" => time(chain, CalendarQueue::new(), k),
+                "heap" => time(chain, EventHeap::new(), k),
+                s => return Err(format!("unknown scheduler {s}")),
+            }
+        }
+        s => return Err(format!("unknown system {s}")),
+    };
+    let peak_rss = peak_rss();
+    let f = Figure {
+        system: (*system).into(),
+        scheduler: (*scheduler).into(),
+        n,
+        phi,
+        collisions: k,
+        seconds,
+        collisions_per_second: k as f64 / seconds,
+        ns_per_collision: 1e9 * seconds / k as f64,
+        peak_rss,
+        bytes_per_particle: peak_rss as f64 / n as f64,
+    };
+    println!("{}", serde_json::to_string(&f).map_err(|e| e.to_string())?);
+    Ok(true)
+}
+
+/// An equilibrated periodic hard-disc fluid (radius 1): hexagonal lattice, Maxwell–Boltzmann
+/// velocities, `eq` collisions per disc under the default queue to melt it, clocks rebased.
+fn fluid(n: usize, phi: f64, eq: u64) -> Result<Discs<Elastic>, String> {
+    let boundary = [Boundary::Periodic; 2];
+    let size = box_for_area_fraction(boundary, 1.0, n, phi, Placement::Hexagonal)
+        .map_err(|e| e.to_string())?;
+    let domain = Domain::new(size, boundary);
+    let positions =
+        lattice_positions(&domain, 1.0, n, Placement::Hexagonal).map_err(|e| e.to_string())?;
+    let mut rng = edmd_core::init::rng(1);
+    let velocities = edmd_core::init::maxwell_boltzmann(&mut rng, n, 1.0, 1.0, true);
+    let system = System {
+        domain,
+        radius: 1.0,
+        mass: 1.0,
+        positions,
+        velocities,
+    };
+    let model = Discs::new(&system, Elastic).map_err(|e| e.to_string())?;
+    drop(system);
+    let mut sim = Simulation::new(model, EarliestEventQueue::new(), (), 0.0);
+    sim.run(Stop::Collisions(eq * n as u64));
+    sim.rebase();
+    Ok(sim.model)
+}
+
+/// An elastic chain of `n` rods of radius 0.25 at line fraction 0.25 between walls (the
+/// `edmd-1d` bench's system), equilibrated for `eq` collisions per rod.
+fn chain(n: usize, eq: u64) -> Result<edmd_1d::Chain<Elastic>, String> {
+    let text = format!(
+        r#"{{"dimension": 1, "box": {{"length": {l}}}, "radius": 0.25,
+            "generate": {{"count": {n}, "positions": "random", "velocities": {{"maxwell": {{"temperature": 1.0}}}}}},
+            "seed": 1, "stop": {{"collisions": 1}}}}"#,
+        l = 2.0 * n as f64
+    );
+    let p = ChainScene::parse(&text)
+        .and_then(|s| s.prepare())
+        .map_err(|e| e.to_string())?;
+    let mut sim = Simulation::new(p.chain(Elastic), EarliestEventQueue::new(), (), 0.0);
+    sim.run(Stop::Collisions(eq * n as u64));
+    sim.rebase();
+    Ok(sim.model)
+}
+
+/// Seconds for `k` collisions (the scheduler's rebuild is not timed).
+fn time<M: Model, S: Scheduler<M>>(model: M, scheduler: S, k: u64) -> f64 {
+    let mut sim = Simulation::new(model, scheduler, (), 0.0);
+    let t = Instant::now();
+    sim.run(Stop::Collisions(k));
+    t.elapsed().as_secs_f64()
+}
+
+/// Peak resident set size of this process, bytes (0 where `/proc` is missing).
+fn peak_rss() -> u64 {
+    std::fs::read_to_string("/proc/self/status")
+        .ok()
+        .and_then(|s| {
+            s.lines()
+                .find(|l| l.starts_with("VmHWM:"))
+                .and_then(|l| l.split_whitespace().nth(1))
+                .and_then(|kb| kb.parse::<u64>().ok())
+        })
+        .map_or(0, |kb| kb * 1024)
+}
+
+/// The 1, 5 and 15 minute load averages, as `/proc/loadavg` gives them.
+fn load_average() -> String {
+    std::fs::read_to_string("/proc/loadavg")
+        .map(|s| s.split_whitespace().take(3).collect::<Vec<_>>().join(" "))
+        .unwrap_or_else(|_| "unknown".into())
+}
+
+fn series(figures: &[Figure], system: &str, scheduler: &str, phi: f64) -> Vec<(f64, f64)> {
+    figures
+        .iter()
+        .filter(|f| f.system == system && f.scheduler == scheduler && f.phi == phi)
+        .map(|f| (f.n as f64, f.ns_per_collision))
+        .collect()
+}
+
+/// Nanoseconds per collision against N, log–log: the queues at both densities, the all-pairs
+/// scan, and reference slopes through the first points (N² for the scan, log N for the queue).
+fn plot(figures: &[Figure]) -> Plot {
+    let mut s = Vec::new();
+    for (name, sched) in [("queue", "queue"), ("calendar", "calendar")] {
+        for phi in [0.3, 0.6] {
+            let pts = series(figures, "2d", sched, phi);
+            if !pts.is_empty() {
+                s.push(Series::new(
+                    format!("{name}, φ = {phi}"),
+                    pts,
+                    Style::LinePoints,
+                ));
+            }
+        }
+    }
+    let scan = series(figures, "2d", "all-pairs", 0.6);
+    if let Some(&(n0, y0)) = scan.first() {
+        let hi = scan.last().map_or(n0, |p| p.0) * 2.0;
+        let line = [n0, hi]
+            .iter()
+            .map(|&n| (n, y0 * (n / n0).powi(2)))
+            .collect();
+        s.push(Series::new("all-pairs, φ = 0.6", scan, Style::LinePoints));
+        s.push(Series::new("∝ N²", line, Style::Dashed));
+    }
+    let q = series(figures, "2d", "queue", 0.6);
+    if let (Some(&(n0, y0)), Some(&(n1, _))) = (q.first(), q.last()) {
+        let line = [n0, n1]
+            .iter()
+            .map(|&n| (n, y0 * n.ln() / n0.ln()))
+            .collect();
+        s.push(Series::new("∝ log N", line, Style::Dashed));
+    }
+    Plot {
+        title: "Hard discs, periodic box: cost per collision".into(),
+        xlabel: "N".into(),
+        ylabel: "ns per collision".into(),
+        logx: true,
+        logy: true,
+        series: s,
+    }
+}
+
+fn sci(x: f64) -> String {
+    if x <= 0.0 || !x.is_finite() {
+        return format!("{x}");
+    }
+    let e = x.log10().floor();
+    format!("{:.2} × 10^{}", x / 10f64.powf(e), e as i32)
+}
+
+fn report(figures: &[Figure], quick: bool, before: &str, after: &str, elapsed: f64) -> String {
+    let mut md = String::new();
+    let cmd = if quick {
+        "cargo xtask bench --quick"
+    } else {
+        "cargo xtask bench"
+    };
+    let _ = writeln!(md, "# Performance\n");
+    let _ = writeln!(
+        md,
+        "Generated by `{cmd}` ({elapsed:.0} s; load average {before} before, {after} after, on a \
+         shared 2-core machine: wall-clock rates are lower bounds with ±20–40 % noise). \
+         Single thread, release profile. Each figure is one child process: the fluid is \
+         built and equilibrated through the library, then a fixed number of collisions is timed; \
+         bytes per particle are the child's peak RSS / N (everything: particles, cells, queue, \
+         generator scratch, the binary).\n"
+    );
+    let _ = writeln!(
+        md,
+        "2D: periodic box, discs of radius 1 on a hexagonal lattice at area fraction φ, \
+         Maxwell–Boltzmann velocities (T = 1, seed 1), equilibrated 20 collisions per disc (3 at \
+         N = 10⁶, 5 in `--quick`) under the default queue. 1D: elastic chain of rods (radius \
+         0.25, line fraction 0.25) between walls.\n"
+    );
+    let _ = writeln!(
+        md,
+        "| system | scheduler | N | φ | collisions timed | collisions / s | ns / collision | peak RSS / N (B) |"
+    );
+    let _ = writeln!(
+        md,
+        "| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: |"
+    );
+    for f in figures {
+        let _ = writeln!(
+            md,
+            "| {} | {} | {} | {} | {} | {} | {:.0} | {:.0} |",
+            f.system,
+            f.scheduler,
+            f.n,
+            f.phi,
+            f.collisions,
+            sci(f.collisions_per_second),
+            f.ns_per_collision,
+            f.bytes_per_particle
+        );
+    }
+    let svg = if quick {
+        "performance.svg"
+    } else {
+        "figures/performance.svg"
+    };
+    let _ = writeln!(md, "\n![ns per collision against N]({svg})\n");
+    md.push_str(NOTES);
+    md
+}
+
+/// The prose half of the report: how to reproduce, what the profiles say, what is left.
+const NOTES: &str = include_str!("bench_notes.md");
