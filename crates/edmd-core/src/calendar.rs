@@ -246,7 +246,6 @@ impl CalendarQueue {
 
     /// Makes the current bucket non-empty if any entry exists; false if the queue is empty.
     fn advance(&mut self) -> bool {
-        let ring = self.heads.len() as u64;
         while self.current.is_empty() {
             if self.in_ring == 0 {
                 if self.overflow == NONE {
@@ -258,7 +257,12 @@ impl CalendarQueue {
                 continue;
             }
             self.bucket += 1;
-            if self.overflow_min < self.bucket + ring {
+            // Drain only when the earliest far entry is due, not as soon as the ring could
+            // hold it: a drain walks the whole overflow list, and draining at the first
+            // coverable entry did so almost every bucket (6 re-attaches per collision in a
+            // 10⁵-rod chain). Draining at the due bucket moves a full ring's worth at once, so
+            // the next drain is at least a lap away.
+            if self.overflow_min <= self.bucket {
                 self.drain_overflow();
             }
             let slot = (self.bucket & self.mask) as usize;
