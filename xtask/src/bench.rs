@@ -377,8 +377,85 @@ fn report(figures: &[Figure], quick: bool, before: &str, after: &str, elapsed: f
         "figures/performance.svg"
     };
     let _ = writeln!(md, "\n![ns per collision against N]({svg})\n");
+    targets(&mut md, figures);
     md.push_str(NOTES);
     md
+}
+
+/// The best rate over the one-event-per-particle queues for one system, N and φ.
+fn best(figures: &[Figure], system: &str, n: usize, phi: f64) -> Option<(f64, String)> {
+    figures
+        .iter()
+        .filter(|f| f.system == system && f.n == n && f.phi == phi)
+        .filter(|f| f.scheduler == "queue" || f.scheduler == "calendar")
+        .map(|f| (f.collisions_per_second, f.scheduler.clone()))
+        .max_by(|a, b| a.0.total_cmp(&b.0))
+}
+
+/// The issue's targets against this run's figures.
+fn targets(md: &mut String, figures: &[Figure]) {
+    let _ = writeln!(
+        md,
+        "## Targets
+"
+    );
+    let _ = writeln!(md, "| target | this run | met |");
+    let _ = writeln!(md, "| --- | --- | --- |");
+    let rate = |label: &str, system: &str, n: usize, phi: f64, goal: f64, md: &mut String| {
+        if let Some((r, s)) = best(figures, system, n, phi) {
+            let met = if r >= goal { "yes" } else { "no" };
+            let _ = writeln!(
+                md,
+                "| {label} ≥ {} /s | {} /s ({s}) | {met} |",
+                sci(goal),
+                sci(r)
+            );
+        }
+    };
+    rate("2D N = 10⁴, φ = 0.6", "2d", 10_000, 0.6, 3e6, md);
+    rate("2D N = 10⁴, φ = 0.3", "2d", 10_000, 0.3, 1.5e6, md);
+    rate("2D N = 10⁶, φ = 0.6", "2d", 1_000_000, 0.6, 1.5e6, md);
+    rate("1D chain N = 10⁵", "1d", 100_000, 0.25, 2e7, md);
+    for s in ["queue", "calendar"] {
+        let at = |n: usize| {
+            figures
+                .iter()
+                .find(|f| f.system == "2d" && f.scheduler == s && f.n == n && f.phi == 0.6)
+                .map(|f| f.collisions_per_second)
+        };
+        let big = if at(1_000_000).is_some() {
+            1_000_000
+        } else {
+            100_000
+        };
+        if let (Some(a), Some(b)) = (at(10_000), at(big)) {
+            let met = if b >= 0.5 * a { "yes" } else { "no" };
+            let _ = writeln!(
+                md,
+                "| rate at N = {big} ≥ ½ rate at 10⁴ (φ = 0.6, {s}) | ratio {:.2} | {met} |",
+                b / a
+            );
+        }
+    }
+    let largest = figures
+        .iter()
+        .filter(|f| f.system == "2d" && (f.scheduler == "queue" || f.scheduler == "calendar"))
+        .map(|f| f.n)
+        .max()
+        .unwrap_or(0);
+    let worst = figures
+        .iter()
+        .filter(|f| f.system == "2d" && f.n == largest)
+        .filter(|f| f.scheduler == "queue" || f.scheduler == "calendar")
+        .map(|f| f.bytes_per_particle)
+        .fold(0.0, f64::max);
+    if largest > 0 {
+        let met = if worst <= 200.0 { "yes" } else { "no" };
+        let _ = writeln!(
+            md,
+            "| 2D ≤ 200 B per disc (peak RSS / N at N = {largest}) | {worst:.0} B | {met} |\n"
+        );
+    }
 }
 
 /// The prose half of the report: how to reproduce, what the profiles say, what is left.

@@ -67,10 +67,7 @@ impl Axis {
     pub fn neighbours(&self, c: u32) -> ([u32; 3], usize) {
         match self.mode {
             AxisMode::Images => ([0, 0, 0], 1),
-            AxisMode::Cells => {
-                let n = self.n;
-                ([(c + n - 1) % n, c, (c + 1) % n], 3)
-            }
+            AxisMode::Cells => ([self.down(c), c, self.up(c)], 3),
             AxisMode::Walls => {
                 let mut out = [0; 3];
                 let mut k = 0;
@@ -89,17 +86,33 @@ impl Axis {
         }
     }
 
+    /// The next cell up a periodic axis (a compare, not a `%`: this runs in every prediction).
+    #[inline]
+    fn up(&self, c: u32) -> u32 {
+        if c + 1 == self.n {
+            0
+        } else {
+            c + 1
+        }
+    }
+
+    /// The next cell down a periodic axis.
+    #[inline]
+    fn down(&self, c: u32) -> u32 {
+        if c == 0 {
+            self.n - 1
+        } else {
+            c - 1
+        }
+    }
+
     /// After a disc moved into cell `c` going up (`+1`) or down: the cell that has just become
     /// adjacent, if any.
     #[inline]
     pub fn beyond(&self, c: u32, up: bool) -> Option<u32> {
         match self.mode {
             AxisMode::Images => None,
-            AxisMode::Cells => Some(if up {
-                (c + 1) % self.n
-            } else {
-                (c + self.n - 1) % self.n
-            }),
+            AxisMode::Cells => Some(if up { self.up(c) } else { self.down(c) }),
             AxisMode::Walls => {
                 if up {
                     (c + 1 < self.n).then_some(c + 1)

@@ -302,10 +302,14 @@ impl<M: Model> Scheduler<M> for CalendarQueue {
         } else {
             finite.iter().map(|t| t - now).sum::<f64>() / finite.len() as f64
         };
-        // About two entries per bucket where events are dense; the ring spans ~4× the mean
-        // look-ahead of the entries.
+        // About one entry per bucket where events are dense; the ring spans ~2× the mean
+        // look-ahead of the entries. Measured with callgrind (instructions per collision,
+        // width in units of mean look-ahead / N): 1D chain N = 10⁵: 0.25 → 830, 0.5 → 814,
+        // 1 → 829, 2 → 862, 4 → 903; discs N = 10⁴ φ = 0.6: 3 847, 3 799, 3 812, 3 858, 3 919.
+        // The optimum is flat between 0.5 and 1; 1 keeps fewer empty buckets to step over and
+        // less in the overflow list.
         let width = if mean > 0.0 && n > 0 {
-            2.0 * mean / n as f64
+            mean / n as f64
         } else {
             1.0
         };
