@@ -9,7 +9,10 @@
 //!   10¹² (`docs/numerics-runs.md`).
 //! - `cargo xtask study lyapunov [--quick]`: how fast round-off grows in a disc fluid
 //!   (`docs/lyapunov-runs.md`).
+//! - `cargo xtask bench [--quick]`: collisions per second and bytes per particle
+//!   (`docs/performance.md`).
 
+mod bench;
 // Shared by the validation cases and the studies; not every style is used by every job.
 #[allow(dead_code)]
 mod plot;
@@ -21,7 +24,8 @@ use std::process::ExitCode;
 const USAGE: &str = "usage: cargo xtask validate [--quick] [--only=CASE-SUBSTRING]
        cargo xtask study restitution [--quick]
        cargo xtask study numerics [--quick]
-       cargo xtask study lyapunov [--quick]";
+       cargo xtask study lyapunov [--quick]
+       cargo xtask bench [--quick]";
 
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
@@ -37,6 +41,8 @@ fn main() -> ExitCode {
         ["study", "restitution"] => study::restitution(quick),
         ["study", "numerics"] => study::numerics(quick),
         ["study", "lyapunov"] => study::lyapunov::lyapunov(quick),
+        ["bench", rest @ ..] if args.iter().any(|a| a == "--one") => bench::one(rest),
+        ["bench"] => bench::run(quick),
         _ => {
             eprintln!("{USAGE}");
             return ExitCode::from(2);

@@ -94,14 +94,15 @@ impl StopSpec {
 #[derive(Debug, Clone, Copy, Default, Deserialize, Serialize, PartialEq, Eq)]
 #[serde(rename_all = "kebab-case")]
 pub enum SchedulerKind {
-    /// One pending event per particle in an indexed binary heap (O(log N) per event, N
-    /// entries). The default.
+    /// One pending event per particle in an O(1) calendar queue (Paul 2007): the default,
+    /// fewest instructions per collision in the measurements of `docs/performance.md`.
     #[default]
+    Calendar,
+    /// One pending event per particle in an indexed 4-ary heap (O(log N) per event, N
+    /// entries).
     Queue,
     /// Every predicted event in a binary heap with lazy deletion (O(log N) per event).
     Heap,
-    /// One pending event per particle in an O(1) calendar queue (Paul 2007).
-    Calendar,
     /// Reference scan of all pairs every step (O(N²) per event).
     AllPairs,
 }
