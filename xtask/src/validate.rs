@@ -255,6 +255,9 @@ fn markdown(report: &Report, quick: bool, total: f64, fig_rel: &str) -> String {
     }
     if !report.figures.is_empty() {
         s += "\n## Error against run time\n\n";
+        s += "The other knob that trades accuracy for speed, the regularisation of inelastic \
+              collapse (t_c of the TC model, v_min of the speed threshold), is measured against \
+              run time in [restitution.md](restitution.md#3-error-against-run-time-as-the-parameter-goes-to-zero).\n\n";
         for (stem, caption, _) in &report.figures {
             s += &format!("### {caption}\n\n![{caption}]({fig_rel}/{stem}.svg)\n\n");
         }
