@@ -9,9 +9,9 @@
 //! Every bucket holds a single time range, so events leave in exactly the order of
 //! [`crate::Event`]: the sequence is bit-identical to the other schedulers'.
 
-use crate::event::{Event, EventKind};
+use crate::event::Event;
 use crate::model::{Model, Outcome};
-use crate::scheduler::Scheduler;
+use crate::scheduler::{earliest, Scheduler};
 
 const NONE: u32 = u32::MAX;
 
@@ -27,15 +27,6 @@ enum Place {
     /// Beyond the ring.
     Overflow,
 }
-
-const NEVER: Event = Event {
-    time: f64::INFINITY,
-    i: u32::MAX,
-    j: u32::MAX,
-    kind: EventKind::Crossing,
-    count_i: 0,
-    count_j: 0,
-};
 
 /// The calendar queue; see the module docs.
 #[derive(Debug, Clone, Default)]
@@ -60,17 +51,6 @@ impl CalendarQueue {
     /// An empty queue; the bucket width is chosen from the event times at every rebuild.
     pub fn new() -> Self {
         Self::default()
-    }
-
-    #[inline]
-    fn earliest<M: Model>(model: &M, p: usize) -> Event {
-        let mut best = NEVER;
-        model.predict(p, &mut |e: Event| {
-            if e < best {
-                best = e;
-            }
-        });
-        best
     }
 
     #[inline]
@@ -289,7 +269,7 @@ enum ListHead {
 impl<M: Model> Scheduler<M> for CalendarQueue {
     fn rebuild(&mut self, model: &M) {
         let n = model.len();
-        self.entry = (0..n).map(|p| Self::earliest(model, p)).collect();
+        self.entry = (0..n).map(|p| earliest(model, p)).collect();
         let finite: Vec<f64> = self
             .entry
             .iter()
@@ -341,7 +321,7 @@ impl<M: Model> Scheduler<M> for CalendarQueue {
             let p = self.current[0] as usize;
             let e = self.entry[p];
             if !model.is_current(&e) {
-                let fresh = Self::earliest(model, p);
+                let fresh = earliest(model, p);
                 self.set(p, fresh);
                 continue;
             }
@@ -353,13 +333,13 @@ impl<M: Model> Scheduler<M> for CalendarQueue {
     fn update(&mut self, model: &M, outcome: Outcome) {
         match outcome {
             Outcome::One(i) | Outcome::Regrouped(i) => {
-                let e = Self::earliest(model, i);
+                let e = earliest(model, i);
                 self.set(i, e);
             }
             Outcome::Two(i, j) => {
-                let e = Self::earliest(model, i);
+                let e = earliest(model, i);
                 self.set(i, e);
-                let e = Self::earliest(model, j);
+                let e = earliest(model, j);
                 self.set(j, e);
             }
         }

@@ -165,7 +165,8 @@ struct Slot {
     p: u32,
 }
 
-const NEVER: Event = Event {
+/// "No event": later than every event, so it loses every comparison.
+pub(crate) const NEVER: Event = Event {
     time: f64::INFINITY,
     i: u32::MAX,
     j: u32::MAX,
@@ -174,23 +175,25 @@ const NEVER: Event = Event {
     count_j: 0,
 };
 
+/// The earliest event of particle `p` (or [`NEVER`]): the one entry per particle that the
+/// earliest-event schedulers keep.
+#[inline]
+pub(crate) fn earliest<M: Model>(model: &M, p: usize) -> Event {
+    let mut best = NEVER;
+    model.predict(p, &mut |e: Event| {
+        if e < best {
+            best = e;
+        }
+    });
+    best
+}
+
 const ARITY: usize = 4;
 
 impl EarliestEventQueue {
     /// An empty queue.
     pub fn new() -> Self {
         Self::default()
-    }
-
-    #[inline]
-    fn earliest<M: Model>(model: &M, p: usize) -> Event {
-        let mut best = NEVER;
-        model.predict(p, &mut |e: Event| {
-            if e < best {
-                best = e;
-            }
-        });
-        best
     }
 
     #[inline]
@@ -263,7 +266,7 @@ impl EarliestEventQueue {
 
     #[inline]
     fn refresh<M: Model>(&mut self, model: &M, p: usize) {
-        let e = Self::earliest(model, p);
+        let e = earliest(model, p);
         self.set(p, e);
     }
 }
@@ -271,7 +274,7 @@ impl EarliestEventQueue {
 impl<M: Model> Scheduler<M> for EarliestEventQueue {
     fn rebuild(&mut self, model: &M) {
         let n = model.len();
-        self.entry = (0..n).map(|p| Self::earliest(model, p)).collect();
+        self.entry = (0..n).map(|p| earliest(model, p)).collect();
         self.heap = (0..n)
             .map(|p| Slot {
                 time: self.entry[p].time,
