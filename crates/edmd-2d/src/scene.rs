@@ -312,19 +312,13 @@ impl Scene {
                     temperature,
                     zero_momentum,
                 }),
-            ) => {
-                let t = finite(
-                    || "generate.velocities.maxwell.temperature".into(),
-                    *temperature,
-                )?;
-                if t < 0.0 {
-                    return Err(EdmdError::scene(
-                        "generate.velocities.maxwell.temperature",
-                        format!("must be >= 0, got {t}"),
-                    ));
-                }
-                edmd_core::init::maxwell_boltzmann::<Vec2>(rng, n, t, mass, *zero_momentum)
-            }
+            ) => edmd_core::init::maxwell_from_scene::<Vec2>(
+                rng,
+                n,
+                *temperature,
+                mass,
+                *zero_momentum,
+            )?,
             (None, None) => {
                 return Err(EdmdError::scene(
                     "velocities",

@@ -54,6 +54,26 @@ pub fn maxwell_boltzmann<V: Vector>(
     v
 }
 
+/// The scene key `generate.velocities.maxwell`: checks the temperature (finite, ≥ 0, named in
+/// the error) and draws [`maxwell_boltzmann`] velocities. Shared by every engine's loader.
+pub fn maxwell_from_scene<V: Vector>(
+    rng: &mut Rng,
+    n: usize,
+    temperature: f64,
+    mass: f64,
+    zero_momentum: bool,
+) -> crate::Result<Vec<V>> {
+    const KEY: &str = "generate.velocities.maxwell.temperature";
+    let t = crate::error::finite(|| KEY.into(), temperature)?;
+    if t < 0.0 {
+        return Err(crate::EdmdError::scene(
+            KEY,
+            format!("must be >= 0, got {t}"),
+        ));
+    }
+    Ok(maxwell_boltzmann(rng, n, t, mass, zero_momentum))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
