@@ -339,6 +339,8 @@ pub fn haff(quick: bool, report: &mut Report) -> Result<(), String> {
         wall: rest,
     };
     let mut slopes = Vec::new();
+    // Wall-clock seconds spent on the cooling runs up to and including each seed.
+    let mut spent = Vec::new();
     let mut ratios = Vec::new();
     let mut curve: Vec<(f64, f64)> = Vec::new();
     let mut total = 0u64;
@@ -366,6 +368,7 @@ pub fn haff(quick: bool, report: &mut Report) -> Result<(), String> {
             }
         });
         seconds += s;
+        spent.push(seconds);
         let tau = 2.0 * sim.counts().pair as f64 / n as f64;
         slopes.push((sim.model.kinetic_energy() / k0).ln() / tau);
         // Time form: T(t0)/T0 = 1/4.
@@ -404,6 +407,39 @@ pub fn haff(quick: bool, report: &mut Report) -> Result<(), String> {
         collisions: 0,
         seconds: 0.0,
     });
+    // Error against run time: the slope estimated from the first k seeds, against the seconds
+    // those k runs cost (more seeds = a longer run of the same estimator).
+    let mut conv = Vec::new();
+    let mut conv_err = Vec::new();
+    for k in 2..=slopes.len() {
+        let (m, e) = mean_and_error(&slopes[..k]);
+        conv.push((spent[k - 1], (m - exact).abs() / exact.abs()));
+        conv_err.push((spent[k - 1], e / exact.abs()));
+    }
+    let guide: Vec<(f64, f64)> = conv_err
+        .iter()
+        .map(|&(t, _)| (t, conv_err[0].1 * (conv_err[0].0 / t).sqrt()))
+        .collect();
+    report.figures.push((
+        "validate-haff-convergence".into(),
+        format!("Haff's law (e = {e}, φ = {phi}): error of d ln T/dτ against run time"),
+        Plot {
+            title: format!("Haff per-collision cooling rate, N = {n}, 2…{seeds} seeds"),
+            xlabel: "wall-clock seconds".into(),
+            ylabel: "relative error".into(),
+            logx: true,
+            logy: true,
+            series: vec![
+                Series::new(
+                    "|slope + (1 − e²)/2| / ((1 − e²)/2)",
+                    conv,
+                    Style::LinePoints,
+                ),
+                Series::new("standard error / exact", conv_err, Style::LinePoints),
+                Series::new("1/√t", guide, Style::Dashed),
+            ],
+        },
+    ));
     let exact_curve: Vec<(f64, f64)> = curve
         .iter()
         .map(|&(tau, _)| (tau, (exact * tau).exp()))
