@@ -133,13 +133,23 @@ struct CollapseDetector {
     zero_limit: u64,
     recent: [u32; 64],
     pos: usize,
-    /// Per particle: time of its last collision, the interval before it, how many intervals in a
-    /// row have shrunk, when that streak began and its first interval.
-    last: Vec<f64>,
-    interval: Vec<f64>,
-    streak: Vec<u32>,
-    streak_start: Vec<f64>,
-    streak_first: Vec<f64>,
+    /// Per particle, in one record so that a collision touches one cache line per participant.
+    streaks: Vec<Streak>,
+}
+
+/// One particle's collision history as the detector sees it.
+#[derive(Debug, Clone, Copy)]
+struct Streak {
+    /// Time of its last collision.
+    last: f64,
+    /// The interval before it.
+    interval: f64,
+    /// When the current streak of shrinking intervals began.
+    start: f64,
+    /// The streak's first interval.
+    first: f64,
+    /// How many intervals in a row have shrunk.
+    count: u32,
 }
 
 /// Consecutive shrinking collision intervals of one particle, ending in an unresolvable one,
@@ -159,11 +169,16 @@ impl CollapseDetector {
             zero_limit: (n64.saturating_mul(n64 + 1) / 2 + n64).clamp(window, 1 << 24),
             recent: [u32::MAX; 64],
             pos: 0,
-            last: vec![f64::NEG_INFINITY; n],
-            interval: vec![f64::INFINITY; n],
-            streak: vec![0; n],
-            streak_start: vec![now; n],
-            streak_first: vec![f64::INFINITY; n],
+            streaks: vec![
+                Streak {
+                    last: f64::NEG_INFINITY,
+                    interval: f64::INFINITY,
+                    start: now,
+                    first: f64::INFINITY,
+                    count: 0,
+                };
+                n
+            ],
         }
     }
 
@@ -171,25 +186,23 @@ impl CollapseDetector {
     /// in an unresolvable interval (see the type's docs).
     #[inline]
     fn particle(&mut self, now: f64, p: usize) -> Option<(u64, f64)> {
-        let d = now - self.last[p];
-        let before = self.interval[p];
+        let s = &mut self.streaks[p];
+        let d = now - s.last;
+        let before = s.interval;
         if d < before {
-            if self.streak[p] == 0 {
-                self.streak_start[p] = self.last[p];
-                self.streak_first[p] = d;
+            if s.count == 0 {
+                s.start = s.last;
+                s.first = d;
             }
-            self.streak[p] += 1;
+            s.count += 1;
         } else {
-            self.streak[p] = 0;
+            s.count = 0;
         }
-        self.interval[p] = d;
-        self.last[p] = now;
+        s.interval = d;
+        s.last = now;
         let unresolved = d <= 64.0 * f64::EPSILON * now.abs();
-        (unresolved
-            && self.streak[p] >= STREAK
-            && before > 0.0
-            && before <= 1e-6 * self.streak_first[p])
-            .then(|| (u64::from(self.streak[p]), now - self.streak_start[p]))
+        (unresolved && s.count >= STREAK && before > 0.0 && before <= 1e-6 * s.first)
+            .then(|| (u64::from(s.count), now - s.start))
     }
 
     #[inline]
@@ -242,8 +255,9 @@ impl CollapseDetector {
 
     fn rebase(&mut self, shift: f64) {
         self.start -= shift;
-        for t in self.last.iter_mut().chain(self.streak_start.iter_mut()) {
-            *t -= shift;
+        for s in &mut self.streaks {
+            s.last -= shift;
+            s.start -= shift;
         }
     }
 }
