@@ -158,19 +158,19 @@ pub fn one(args: &[&str]) -> Result<bool, String> {
         "2d" => {
             let model = fluid(n, phi, eq)?;
             match *scheduler {
-                "queue" => time(model, EarliestEventQueue::new(), k),
-                "calendar" => time(model, CalendarQueue::new(), k),
-                "heap" => time(model, EventHeap::new(), k),
-                "all-pairs" => time(model, AllPairs, k),
+                "queue" => time(model, EarliestEventQueue::new(), k)?,
+                "calendar" => time(model, CalendarQueue::new(), k)?,
+                "heap" => time(model, EventHeap::new(), k)?,
+                "all-pairs" => time(model, AllPairs, k)?,
                 s => return Err(format!("unknown scheduler {s}")),
             }
         }
         "1d" => {
             let chain = chain(n, eq)?;
             match *scheduler {
-                "queue" => time(chain, EarliestEventQueue::new(), k),
-                "calendar" => time(chain, CalendarQueue::new(), k),
-                "heap" => time(chain, EventHeap::new(), k),
+                "queue" => time(chain, EarliestEventQueue::new(), k)?,
+                "calendar" => time(chain, CalendarQueue::new(), k)?,
+                "heap" => time(chain, EventHeap::new(), k)?,
                 s => return Err(format!("unknown scheduler {s}")),
             }
         }
@@ -238,11 +238,20 @@ fn chain(n: usize, eq: u64) -> Result<edmd_1d::Chain<Elastic>, String> {
 }
 
 /// Seconds for `k` collisions (the scheduler's rebuild is not timed).
-fn time<M: Model, S: Scheduler<M>>(model: M, scheduler: S, k: u64) -> f64 {
+fn time<M: Model, S: Scheduler<M>>(model: M, scheduler: S, k: u64) -> Result<f64, String> {
     let mut sim = Simulation::new(model, scheduler, (), 0.0);
     let t = Instant::now();
-    sim.run(Stop::Collisions(k));
-    t.elapsed().as_secs_f64()
+    let status = sim.run(Stop::Collisions(k));
+    let seconds = t.elapsed().as_secs_f64();
+    // A run that stopped early would report a rate for collisions it never did.
+    if status != edmd_core::Status::Completed || sim.counts().collisions() != k {
+        return Err(format!(
+            "benchmark run stopped early ({}) after {} of {k} collisions",
+            status.word(),
+            sim.counts().collisions()
+        ));
+    }
+    Ok(seconds)
 }
 
 /// Peak resident set size of this process, bytes (0 where `/proc` is missing).
