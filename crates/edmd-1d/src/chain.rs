@@ -292,6 +292,9 @@ impl<R: CollisionRule> Model for Chain<R> {
     fn kinetic_energy(&self) -> f64 {
         0.5 * self.mass * self.beads.iter().map(|b| b.v * b.v).sum::<f64>()
     }
+    fn dissipative(&self) -> bool {
+        !self.rule.is_elastic()
+    }
 }
 
 impl<R: CollisionRule> Engine for Chain<R> {

@@ -149,6 +149,17 @@ fn a_box_packed_solid_stops_with_status_collapse_instead_of_hanging() {
     assert!(sim.counts().collisions() <= 2048);
 }
 
+#[test]
+fn only_a_rule_that_can_lose_energy_makes_the_chain_dissipative() {
+    // The event loop keeps the collapse detector's per-particle record only for dissipative
+    // models: an elastic chain (by type or with e = e_w = 1) must say it cannot collapse, any
+    // e < 1 or e_w < 1 must say it can.
+    assert!(!column_in_contact(3, Elastic).dissipative());
+    assert!(!column_in_contact(3, constant(1.0, 1.0)).dissipative());
+    assert!(column_in_contact(3, constant(0.99, 1.0)).dissipative());
+    assert!(column_in_contact(3, constant(1.0, 0.5)).dissipative());
+}
+
 // --- Perfectly plastic and nearly plastic collisions --------------------------------------
 
 #[test]

@@ -685,6 +685,9 @@ impl<R: CollisionRule> Model for Discs<R> {
     fn kinetic_energy(&self) -> f64 {
         0.5 * self.mass * self.discs.iter().map(|d| d.v.norm_squared()).sum::<f64>()
     }
+    fn dissipative(&self) -> bool {
+        !self.rule.is_elastic()
+    }
 }
 
 impl<R: CollisionRule> Engine for Discs<R> {

@@ -81,4 +81,13 @@ pub trait Model {
 
     /// Total kinetic energy, computed from the velocities.
     fn kinetic_energy(&self) -> f64;
+
+    /// Can a collision lose energy? Only then can collision intervals shrink geometrically
+    /// (inelastic collapse), so only then does the event loop keep the collapse detector's
+    /// per-particle record (40 bytes a particle and two cache lines an event). An elastic
+    /// model still gets the cheap windowed check against time standing still. The default is
+    /// the safe answer.
+    fn dissipative(&self) -> bool {
+        true
+    }
 }

@@ -114,7 +114,9 @@ impl Counts {
 ///   2²⁴) mean time has stopped: that many is more than any legitimate cascade of simultaneous
 ///   events (an elastic column of N beads in contact hitting a wall carries out N(N + 1)/2
 ///   collisions at one instant), so only a collapse or a box packed solid gets there.
-/// - Per particle it follows the intervals between its collisions. A run of at least [`STREAK`]
+/// - Per particle (only for a model that can lose energy, [`Model::dissipative`]: an
+///   elastic one cannot collapse and pays nothing for it) it follows the intervals between
+///   its collisions. A run of at least [`STREAK`]
 ///   strictly shrinking intervals whose last resolvable interval is 10⁶ times shorter than the
 ///   first, followed by an interval the clock cannot resolve (≤ 64 ulp), is a geometric collapse
 ///   that has run out of digits: without this check round-off would merge such a cluster (three
@@ -133,7 +135,8 @@ struct CollapseDetector {
     zero_limit: u64,
     recent: [u32; 64],
     pos: usize,
-    /// Per particle, in one record so that a collision touches one cache line per participant.
+    /// Per particle, in one record so that a collision touches one cache line per participant;
+    /// empty when the model cannot dissipate.
     streaks: Vec<Streak>,
 }
 
@@ -157,7 +160,8 @@ struct Streak {
 const STREAK: u32 = 6;
 
 impl CollapseDetector {
-    fn new(n: usize, now: f64) -> Self {
+    /// A detector for `n` particles at time `now`; `per_particle` keeps the streak records.
+    fn new(n: usize, now: f64, per_particle: bool) -> Self {
         let window = (8 * n as u64).max(1024);
         let n64 = n as u64;
         Self {
@@ -177,7 +181,7 @@ impl CollapseDetector {
                     first: f64::INFINITY,
                     count: 0,
                 };
-                n
+                if per_particle { n } else { 0 }
             ],
         }
     }
@@ -214,7 +218,7 @@ impl CollapseDetector {
             u32::MAX
         };
         self.pos = (self.pos + 2) & 63;
-        if e.kind != EventKind::Crossing {
+        if e.kind != EventKind::Crossing && !self.streaks.is_empty() {
             let a = self.particle(now, e.i as usize);
             let b = if e.kind == EventKind::Pair {
                 self.particle(now, e.j as usize)
@@ -295,7 +299,7 @@ impl<M: Model, S: Scheduler<M>, O: Observer> Simulation<M, S, O> {
         scheduler.rebuild(&model);
         let n = model.len();
         Self {
-            detector: CollapseDetector::new(n, 0.0),
+            detector: CollapseDetector::new(n, 0.0, model.dissipative()),
             model,
             scheduler,
             observer,
@@ -366,7 +370,7 @@ impl<M: Model, S: Scheduler<M>, O: Observer> Simulation<M, S, O> {
         self.origin = origin;
         self.now = now;
         self.since_rebase = events_since_rebase;
-        self.detector = CollapseDetector::new(self.model.len(), now);
+        self.detector = CollapseDetector::new(self.model.len(), now, self.model.dissipative());
     }
 
     /// Carries out the next event if it happens no later than `horizon` (on the current origin).
