@@ -5,7 +5,8 @@ use edmd_core::error::finite;
 use edmd_core::output::{OutputSpec, RestartSpec};
 use edmd_core::runner::{self, Outputs, Request, RunOptions, RunOutput};
 use edmd_core::scene::{
-    all_finite, from_json, CollapseSpec, RuleChoice, RuleVisitor, SchedulerKind, StopSpec,
+    all_finite, check_generated_count, explicit_or_generated, from_json, CollapseSpec, RuleChoice,
+    RuleVisitor, SchedulerKind, StopSpec,
 };
 use edmd_core::{CollisionRule, EdmdError, Limits, Result, Stop};
 use rand::Rng as _;
@@ -292,72 +293,43 @@ impl Scene {
         length: f64,
     ) -> Result<(Vec<f64>, Vec<f64>)> {
         let gen = self.generate.as_ref();
-        let positions = match (&self.positions, gen.and_then(|g| g.positions.as_ref())) {
-            (Some(_), Some(_)) => {
-                return Err(EdmdError::scene(
-                    "positions",
-                    "given both explicitly and under `generate`",
-                ))
-            }
-            (Some(p), None) => {
+        let positions = explicit_or_generated(
+            "positions",
+            self.positions.as_ref(),
+            gen.and_then(|g| g.positions.as_ref()),
+            |p| {
                 all_finite("positions", p.iter().copied())?;
-                p.clone()
-            }
-            (None, Some(pg)) => {
-                let n = gen.map_or(0, |g| g.count);
-                generate_positions(pg, n, rng, ends, radius, length)?
-            }
-            (None, None) => {
-                return Err(EdmdError::scene(
-                    "positions",
-                    "missing: give `positions` or `generate.positions`",
-                ))
-            }
-        };
+                Ok(p.clone())
+            },
+            |pg| generate_positions(pg, gen.map_or(0, |g| g.count), rng, ends, radius, length),
+        )?;
         let n = positions.len();
-        if let Some(g) = gen {
-            if g.count != n {
-                return Err(EdmdError::scene(
-                    "generate.count",
-                    format!("is {} but there are {n} positions", g.count),
-                ));
-            }
-        }
-        let velocities = match (&self.velocities, gen.and_then(|g| g.velocities.as_ref())) {
-            (Some(_), Some(_)) => {
-                return Err(EdmdError::scene(
-                    "velocities",
-                    "given both explicitly and under `generate`",
-                ))
-            }
-            (Some(v), None) => {
+        check_generated_count(gen.map(|g| g.count), n)?;
+        let velocities = explicit_or_generated(
+            "velocities",
+            self.velocities.as_ref(),
+            gen.and_then(|g| g.velocities.as_ref()),
+            |v| {
                 all_finite("velocities", v.iter().copied())?;
-                v.clone()
-            }
-            (None, Some(VelocityGen::Uniform(v))) => {
-                finite(|| "generate.velocities.uniform".into(), *v)?;
-                vec![*v; n]
-            }
-            (
-                None,
-                Some(VelocityGen::Maxwell {
+                Ok(v.clone())
+            },
+            |vg| match vg {
+                VelocityGen::Uniform(v) => {
+                    finite(|| "generate.velocities.uniform".into(), *v)?;
+                    Ok(vec![*v; n])
+                }
+                VelocityGen::Maxwell {
                     temperature,
                     zero_momentum,
-                }),
-            ) => edmd_core::init::maxwell_from_scene::<f64>(
-                rng,
-                n,
-                *temperature,
-                mass,
-                *zero_momentum,
-            )?,
-            (None, None) => {
-                return Err(EdmdError::scene(
-                    "velocities",
-                    "missing: give `velocities` or `generate.velocities`",
-                ))
-            }
-        };
+                } => edmd_core::init::maxwell_from_scene::<f64>(
+                    rng,
+                    n,
+                    *temperature,
+                    mass,
+                    *zero_momentum,
+                ),
+            },
+        )?;
         if velocities.len() != n {
             return Err(EdmdError::scene(
                 "velocities",

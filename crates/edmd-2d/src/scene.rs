@@ -8,7 +8,10 @@ use crate::geometry::{Boundary, Domain, Vec2};
 use crate::system::System;
 use edmd_core::error::finite;
 use edmd_core::runner::{self, RunOptions, RunOutput};
-use edmd_core::scene::{from_json, CollapseSpec, RuleChoice, RuleVisitor, SchedulerKind, StopSpec};
+use edmd_core::scene::{
+    check_generated_count, explicit_or_generated, from_json, CollapseSpec, RuleChoice, RuleVisitor,
+    SchedulerKind, StopSpec,
+};
 use edmd_core::{CollisionRule, EdmdError, Limits, Result, Stop};
 use serde::{Deserialize, Serialize};
 use std::path::PathBuf;
@@ -261,71 +264,45 @@ impl Scene {
         mass: f64,
     ) -> Result<(Vec<Vec2>, Vec<Vec2>)> {
         let gen = self.generate.as_ref();
-        let positions = match (&self.positions, gen.and_then(|g| g.positions)) {
-            (Some(_), Some(_)) => {
-                return Err(EdmdError::scene(
-                    "positions",
-                    "given both explicitly and under `generate`",
-                ))
-            }
-            (Some(p), None) => to_vec2(p),
-            (None, Some(kind)) => {
+        let positions = explicit_or_generated(
+            "positions",
+            self.positions.as_ref(),
+            gen.and_then(|g| g.positions.as_ref()),
+            |p| Ok(to_vec2(p)),
+            |kind| {
                 let n = gen.map_or(0, |g| g.count);
                 match kind {
-                    Placement::Random => random_positions(domain, radius, n, rng)?,
-                    _ => lattice_positions(domain, radius, n, kind)?,
+                    Placement::Random => random_positions(domain, radius, n, rng),
+                    _ => lattice_positions(domain, radius, n, *kind),
                 }
-            }
-            (None, None) => {
-                return Err(EdmdError::scene(
-                    "positions",
-                    "missing: give `positions` or `generate.positions`",
-                ))
-            }
-        };
+            },
+        )?;
         let n = positions.len();
-        if let Some(g) = gen {
-            if g.count != n {
-                return Err(EdmdError::scene(
-                    "generate.count",
-                    format!("is {} but there are {n} positions", g.count),
-                ));
-            }
-        }
-        let velocities = match (&self.velocities, gen.and_then(|g| g.velocities.as_ref())) {
-            (Some(_), Some(_)) => {
-                return Err(EdmdError::scene(
-                    "velocities",
-                    "given both explicitly and under `generate`",
-                ))
-            }
-            (Some(v), None) => to_vec2(v),
-            (None, Some(VelocityGen::Uniform(v))) => {
-                for (a, x) in v.iter().enumerate() {
-                    finite(|| format!("generate.velocities.uniform[{a}]"), *x)?;
+        check_generated_count(gen.map(|g| g.count), n)?;
+        let velocities = explicit_or_generated(
+            "velocities",
+            self.velocities.as_ref(),
+            gen.and_then(|g| g.velocities.as_ref()),
+            |v| Ok(to_vec2(v)),
+            |vg| match vg {
+                VelocityGen::Uniform(v) => {
+                    for (a, x) in v.iter().enumerate() {
+                        finite(|| format!("generate.velocities.uniform[{a}]"), *x)?;
+                    }
+                    Ok(vec![Vec2::new(v[0], v[1]); n])
                 }
-                vec![Vec2::new(v[0], v[1]); n]
-            }
-            (
-                None,
-                Some(VelocityGen::Maxwell {
+                VelocityGen::Maxwell {
                     temperature,
                     zero_momentum,
-                }),
-            ) => edmd_core::init::maxwell_from_scene::<Vec2>(
-                rng,
-                n,
-                *temperature,
-                mass,
-                *zero_momentum,
-            )?,
-            (None, None) => {
-                return Err(EdmdError::scene(
-                    "velocities",
-                    "missing: give `velocities` or `generate.velocities`",
-                ))
-            }
-        };
+                } => edmd_core::init::maxwell_from_scene::<Vec2>(
+                    rng,
+                    n,
+                    *temperature,
+                    mass,
+                    *zero_momentum,
+                ),
+            },
+        )?;
         Ok((positions, velocities))
     }
 }

@@ -227,6 +227,51 @@ pub fn all_finite(key: &str, xs: impl IntoIterator<Item = f64>) -> Result<()> {
     Ok(())
 }
 
+/// A per-particle list that a scene gives either explicitly (key `key`) or under
+/// `generate.key`: not both and not neither, the rule every engine's scene follows for
+/// positions and velocities. `explicit` and `generate` turn whichever was given into the list.
+///
+/// ```
+/// use edmd_core::scene::explicit_or_generated;
+/// let given: Option<&Vec<f64>> = Some(&vec![1.0, 2.0]);
+/// let none: Option<&usize> = None;
+/// let x = explicit_or_generated("positions", given, none, |p| Ok(p.clone()), |_| Ok(vec![]));
+/// assert_eq!(x.unwrap(), vec![1.0, 2.0]);
+/// let both = explicit_or_generated("positions", given, Some(&3), |p| Ok(p.clone()), |_| Ok(vec![]));
+/// assert!(both.unwrap_err().to_string().contains("given both"));
+/// ```
+pub fn explicit_or_generated<E: ?Sized, G: ?Sized, X>(
+    key: &str,
+    given: Option<&E>,
+    generated: Option<&G>,
+    explicit: impl FnOnce(&E) -> Result<Vec<X>>,
+    generate: impl FnOnce(&G) -> Result<Vec<X>>,
+) -> Result<Vec<X>> {
+    match (given, generated) {
+        (Some(_), Some(_)) => Err(EdmdError::scene(
+            key,
+            "given both explicitly and under `generate`",
+        )),
+        (Some(e), None) => explicit(e),
+        (None, Some(g)) => generate(g),
+        (None, None) => Err(EdmdError::scene(
+            key,
+            format!("missing: give `{key}` or `generate.{key}`"),
+        )),
+    }
+}
+
+/// `generate.count`, where a `generate` block is given, must be the number of positions.
+pub fn check_generated_count(count: Option<usize>, n: usize) -> Result<()> {
+    match count {
+        Some(c) if c != n => Err(EdmdError::scene(
+            "generate.count",
+            format!("is {c} but there are {n} positions"),
+        )),
+        _ => Ok(()),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
