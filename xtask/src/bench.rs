@@ -12,8 +12,8 @@
 
 use crate::plot::{Plot, Series, Style};
 use edmd_1d::Scene as ChainScene;
-use edmd_2d::generate::{box_for_area_fraction, lattice_positions, Placement};
-use edmd_2d::{Boundary, Discs, Domain, System};
+use edmd_2d::generate::hexagonal_fluid;
+use edmd_2d::Discs;
 use edmd_core::{
     AllPairs, CalendarQueue, EarliestEventQueue, Elastic, EventHeap, Model, Scheduler, Simulation,
     Stop,
@@ -196,21 +196,7 @@ pub fn one(args: &[&str]) -> Result<bool, String> {
 /// An equilibrated periodic hard-disc fluid (radius 1): hexagonal lattice, Maxwell–Boltzmann
 /// velocities, `eq` collisions per disc under the default queue to melt it, clocks rebased.
 fn fluid(n: usize, phi: f64, eq: u64) -> Result<Discs<Elastic>, String> {
-    let boundary = [Boundary::Periodic; 2];
-    let size = box_for_area_fraction(boundary, 1.0, n, phi, Placement::Hexagonal)
-        .map_err(|e| e.to_string())?;
-    let domain = Domain::new(size, boundary);
-    let positions =
-        lattice_positions(&domain, 1.0, n, Placement::Hexagonal).map_err(|e| e.to_string())?;
-    let mut rng = edmd_core::init::rng(1);
-    let velocities = edmd_core::init::maxwell_boltzmann(&mut rng, n, 1.0, 1.0, true);
-    let system = System {
-        domain,
-        radius: 1.0,
-        mass: 1.0,
-        positions,
-        velocities,
-    };
+    let system = hexagonal_fluid(n, phi, 1.0, 1.0, 1).map_err(|e| e.to_string())?;
     let model = Discs::new(&system, Elastic).map_err(|e| e.to_string())?;
     drop(system);
     let mut sim = Simulation::new(model, EarliestEventQueue::new(), (), 0.0);

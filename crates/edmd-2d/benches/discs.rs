@@ -11,8 +11,8 @@
 //! N = 10⁶ fluid).
 
 use criterion::{criterion_main, Criterion, SamplingMode, Throughput};
-use edmd_2d::generate::{box_for_area_fraction, lattice_positions, Placement};
-use edmd_2d::{Boundary, Discs, Domain, System};
+use edmd_2d::generate::hexagonal_fluid;
+use edmd_2d::Discs;
 use edmd_core::{
     AllPairs, CalendarQueue, EarliestEventQueue, Elastic, EventHeap, Model, Scheduler, Simulation,
     Stop,
@@ -23,21 +23,7 @@ const BATCH: u64 = 20_000;
 
 /// An equilibrated fluid (as a model with clocks on a fresh origin), `eq` collisions per disc.
 fn fluid(n: usize, phi: f64, eq: u64) -> Discs<Elastic> {
-    let boundary = [Boundary::Periodic; 2];
-    let size = box_for_area_fraction(boundary, 1.0, n, phi, Placement::Hexagonal)
-        .expect("a hexagonal box at φ ≤ 0.6");
-    let domain = Domain::new(size, boundary);
-    let positions = lattice_positions(&domain, 1.0, n, Placement::Hexagonal)
-        .expect("the lattice fits its own box");
-    let mut rng = edmd_core::init::rng(1);
-    let velocities = edmd_core::init::maxwell_boltzmann(&mut rng, n, 1.0, 1.0, true);
-    let system = System {
-        domain,
-        radius: 1.0,
-        mass: 1.0,
-        positions,
-        velocities,
-    };
+    let system = hexagonal_fluid(n, phi, 1.0, 1.0, 1).expect("a hexagonal fluid at φ ≤ 0.6");
     let model = Discs::new(&system, Elastic).expect("a valid system");
     let mut sim = Simulation::new(model, EarliestEventQueue::new(), (), 0.0);
     sim.run(Stop::Collisions(eq * n as u64));

@@ -200,6 +200,37 @@ pub fn lattice_positions(
     Ok(out)
 }
 
+/// The benchmark and validation start: `n` discs of radius `radius` (mass 1) on a hexagonal
+/// lattice in a periodic box at area fraction `phi`, with Maxwell–Boltzmann velocities at
+/// temperature `temperature` (zero total momentum, seeded by `seed`). Melt it by running it.
+///
+/// ```
+/// let s = edmd_2d::generate::hexagonal_fluid(100, 0.5, 1.0, 1.0, 7).unwrap();
+/// assert_eq!(s.positions.len(), 100);
+/// s.check().unwrap();
+/// ```
+pub fn hexagonal_fluid(
+    n: usize,
+    phi: f64,
+    radius: f64,
+    temperature: f64,
+    seed: u64,
+) -> Result<crate::System> {
+    let boundary = [Boundary::Periodic; 2];
+    let size = box_for_area_fraction(boundary, radius, n, phi, Placement::Hexagonal)?;
+    let domain = Domain::new(size, boundary);
+    let positions = lattice_positions(&domain, radius, n, Placement::Hexagonal)?;
+    let mut rng = edmd_core::init::rng(seed);
+    let velocities = edmd_core::init::maxwell_boltzmann(&mut rng, n, temperature, 1.0, true);
+    Ok(crate::System {
+        domain,
+        radius,
+        mass: 1.0,
+        positions,
+        velocities,
+    })
+}
+
 /// Box sides `[Lx, Ly]` that hold `n` discs at area fraction `phi`. Random placement gets a
 /// square box. A lattice gets the box shape its best-fitting `nx` × `ny` lattice wants (fewest
 /// vacancies, aspect ratio within 1:2 and 2:1), so a hexagonal start reaches φ ≈ 0.89 for a
