@@ -27,6 +27,10 @@ const USAGE: &str = "usage: cargo xtask validate [--quick] [--only=CASE-SUBSTRIN
        cargo xtask study lyapunov [--quick]
        cargo xtask bench [--quick]";
 
+/// Huge pages for the large per-particle arrays (see `edmd_core::alloc`).
+#[global_allocator]
+static ALLOCATOR: edmd_core::alloc::HugePages = edmd_core::alloc::HugePages;
+
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let quick = args.iter().any(|a| a == "--quick");

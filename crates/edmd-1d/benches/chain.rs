@@ -11,6 +11,10 @@ use edmd_core::{
 };
 use std::time::Duration;
 
+/// As in the `edmd` binary: huge pages for the large arrays (edmd_core::alloc).
+#[global_allocator]
+static ALLOCATOR: edmd_core::alloc::HugePages = edmd_core::alloc::HugePages;
+
 fn chain_scene(n: usize) -> edmd_1d::scene::Prepared {
     let text = format!(
         r#"{{"dimension": 1, "box": {{"length": {l}}}, "radius": 0.25,

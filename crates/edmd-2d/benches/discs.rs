@@ -116,4 +116,9 @@ mod group {
     criterion::criterion_group!(benches, super::bench);
 }
 use group::benches;
+
+/// As in the `edmd` binary: huge pages for the large arrays (edmd_core::alloc).
+#[global_allocator]
+static ALLOCATOR: edmd_core::alloc::HugePages = edmd_core::alloc::HugePages;
+
 criterion_main!(benches);

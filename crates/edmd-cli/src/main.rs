@@ -61,6 +61,10 @@ impl From<EdmdError> for Failure {
     }
 }
 
+/// Huge pages for the large per-particle arrays (see `edmd_core::alloc`).
+#[global_allocator]
+static ALLOCATOR: edmd_core::alloc::HugePages = edmd_core::alloc::HugePages;
+
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
     match dispatch(&args) {

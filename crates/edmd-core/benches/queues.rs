@@ -16,6 +16,10 @@ use edmd_core::{
 };
 use std::time::Duration;
 
+/// As in the `edmd` binary: huge pages for the large arrays (edmd_core::alloc).
+#[global_allocator]
+static ALLOCATOR: edmd_core::alloc::HugePages = edmd_core::alloc::HugePages;
+
 /// N independent Poisson clocks.
 struct Hold {
     next: Vec<f64>,

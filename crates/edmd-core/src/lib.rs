@@ -79,6 +79,7 @@
 //! assert_eq!(sim.counts().pair, 1000);
 //! ```
 
+pub mod alloc;
 pub mod calendar;
 pub mod error;
 pub mod event;
