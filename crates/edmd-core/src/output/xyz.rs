@@ -18,10 +18,15 @@ use std::path::Path;
 
 /// Streams frames into an extended XYZ file that appears under its name at
 /// [`FrameSink::commit`].
+///
+/// Each frame is formatted into one buffer owned by the writer and handed to the file in one
+/// `write_all`: text for 10⁴ particles is ~0.6 MB, so building it line by line and copying each
+/// line into the file's buffer cost as much as the formatting itself.
 #[derive(Debug)]
 pub struct XyzWriter {
     file: AtomicFile,
     frames: u64,
+    text: Vec<u8>,
 }
 
 impl XyzWriter {
@@ -30,6 +35,7 @@ impl XyzWriter {
         Ok(Self {
             file: AtomicFile::create(path)?,
             frames: 0,
+            text: Vec::new(),
         })
     }
 
@@ -39,83 +45,87 @@ impl XyzWriter {
     }
 }
 
-/// Writes `x` with the shortest digits that read back to the same `f64` (serde_json's fast
-/// formatter; non-finite values as Rust writes them).
+/// Appends `x` with the shortest digits that read back to the same `f64` (zmij, the formatter
+/// serde_json uses, called directly; non-finite values as Rust's `{:?}` writes them).
 #[inline]
-fn num(w: &mut impl Write, x: f64) -> std::io::Result<()> {
+fn push_num(out: &mut Vec<u8>, digits: &mut zmij::Buffer, x: f64) {
     if x.is_finite() {
-        serde_json::to_writer(&mut *w, &x).map_err(std::io::Error::other)
+        out.extend_from_slice(digits.format_finite(x).as_bytes());
+    } else if x.is_nan() {
+        out.extend_from_slice(b"NaN");
+    } else if x > 0.0 {
+        out.extend_from_slice(b"inf");
     } else {
-        write!(w, "{x:?}")
+        out.extend_from_slice(b"-inf");
+    }
+}
+
+/// Appends one frame's text to `out`.
+pub fn format_frame(out: &mut Vec<u8>, f: &Frame) {
+    use std::fmt::Write as _;
+    let [lx, ly, lz] = f.box_lengths;
+    let flag = |p: bool| if p { 'T' } else { 'F' };
+    let mut header = String::with_capacity(200);
+    // Writing into a String cannot fail.
+    let _ = write!(
+        header,
+        "{}\nLattice=\"{lx:?} 0.0 0.0 0.0 {ly:?} 0.0 0.0 0.0 {lz:?}\" \
+         Properties=species:S:1:pos:R:3:velo:R:3:radius:R:1 Time={:?} pbc=\"{} {} {}\"\n",
+        f.len(),
+        f.time,
+        flag(f.periodic[0]),
+        flag(f.periodic[1]),
+        flag(f.periodic[2])
+    );
+    out.extend_from_slice(header.as_bytes());
+    // Columns that do not change are bytes made once: the species, the coordinates the
+    // engine does not have (0) and the radius while it stays the same.
+    let d = f.dimension.clamp(1, 3);
+    let zeros = &b" 0.0 0.0"[..4 * (3 - d)];
+    let mut digits = zmij::Buffer::new();
+    out.reserve(f.len() * (2 + 2 * (d * 20 + zeros.len()) + 8));
+    let mut radius_bits = None;
+    let mut radius_text: Vec<u8> = Vec::new();
+    for k in 0..f.len() {
+        let p = &f.positions[k];
+        let v = f.velocities.get(k).copied().unwrap_or_default();
+        let r = f.radii.get(k).copied().unwrap_or_default();
+        if Some(r.to_bits()) != radius_bits {
+            radius_text.clear();
+            radius_text.push(b' ');
+            push_num(&mut radius_text, &mut digits, r);
+            radius_text.push(b'\n');
+            radius_bits = Some(r.to_bits());
+        }
+        out.push(b'X');
+        for &x in &p[..d] {
+            out.push(b' ');
+            push_num(out, &mut digits, x);
+        }
+        out.extend_from_slice(zeros);
+        for &x in &v[..d] {
+            out.push(b' ');
+            push_num(out, &mut digits, x);
+        }
+        out.extend_from_slice(zeros);
+        out.extend_from_slice(&radius_text);
     }
 }
 
 /// Writes one frame to `w`.
 pub fn write_frame(w: &mut impl Write, f: &Frame) -> std::io::Result<()> {
-    let [lx, ly, lz] = f.box_lengths;
-    let flag = |p: bool| if p { 'T' } else { 'F' };
-    writeln!(w, "{}", f.len())?;
-    writeln!(
-        w,
-        "Lattice=\"{lx:?} 0.0 0.0 0.0 {ly:?} 0.0 0.0 0.0 {lz:?}\" \
-         Properties=species:S:1:pos:R:3:velo:R:3:radius:R:1 Time={:?} pbc=\"{} {} {}\"",
-        f.time,
-        flag(f.periodic[0]),
-        flag(f.periodic[1]),
-        flag(f.periodic[2])
-    )?;
-    // Coordinates the engine does not have are 0: written as text once, not formatted.
-    let d = f.dimension.clamp(1, 3);
-    let vector =
-        |w: &mut dyn FnMut(f64) -> std::io::Result<()>, v: &[f64; 3]| -> std::io::Result<()> {
-            for &x in &v[..d] {
-                w(x)?;
-            }
-            Ok(())
-        };
-    let zeros = &" 0.0 0.0"[..4 * (3 - d)];
-    let mut line: Vec<u8> = Vec::with_capacity(160);
-    // Radii are mostly all equal: format each distinct run of them once.
-    let mut radius_text: (u64, Vec<u8>) = (f64::NAN.to_bits(), Vec::new());
-    for k in 0..f.len() {
-        line.clear();
-        line.extend_from_slice(b"X");
-        let p = f.positions[k];
-        let v = f.velocities.get(k).copied().unwrap_or_default();
-        let r = f.radii.get(k).copied().unwrap_or_default();
-        {
-            let mut put = |x: f64| -> std::io::Result<()> {
-                line.push(b' ');
-                num(&mut line, x)
-            };
-            vector(&mut put, &p)?;
-        }
-        line.extend_from_slice(zeros.as_bytes());
-        {
-            let mut put = |x: f64| -> std::io::Result<()> {
-                line.push(b' ');
-                num(&mut line, x)
-            };
-            vector(&mut put, &v)?;
-        }
-        line.extend_from_slice(zeros.as_bytes());
-        if r.to_bits() != radius_text.0 {
-            radius_text.1.clear();
-            num(&mut radius_text.1, r)?;
-            radius_text.0 = r.to_bits();
-        }
-        line.push(b' ');
-        line.extend_from_slice(&radius_text.1);
-        line.push(b'\n');
-        w.write_all(&line)?;
-    }
-    Ok(())
+    let mut text = Vec::new();
+    format_frame(&mut text, f);
+    w.write_all(&text)
 }
 
 impl FrameSink for XyzWriter {
     fn write(&mut self, frame: &Frame) -> Result<()> {
-        let path = self.file.path().to_path_buf();
-        write_frame(self.file.writer(), frame).map_err(|e| EdmdError::io(&path, &e))?;
+        self.text.clear();
+        format_frame(&mut self.text, frame);
+        if let Err(e) = self.file.writer().write_all(&self.text) {
+            return Err(EdmdError::io(self.file.path(), &e));
+        }
         self.frames += 1;
         Ok(())
     }
@@ -250,5 +260,28 @@ mod tests {
         let back = read(&text).unwrap();
         assert_eq!(back.len(), 2);
         assert_eq!(back[1], f);
+    }
+
+    #[test]
+    fn non_finite_numbers_are_written_as_rust_writes_them() {
+        let f = Frame {
+            time: 1.0,
+            dimension: 1,
+            positions: vec![[f64::NAN, 0.0, 0.0], [f64::INFINITY, 0.0, 0.0]],
+            velocities: vec![[f64::NEG_INFINITY, 0.0, 0.0], [1.0, 0.0, 0.0]],
+            radii: vec![f64::NAN, 0.5],
+            box_lengths: [10.0, 1.0, 1.0],
+            periodic: [false; 3],
+            walls: [[false; 2]; 3],
+        };
+        let mut out = Vec::new();
+        write_frame(&mut out, &f).unwrap();
+        let text = String::from_utf8(out).unwrap();
+        let lines: Vec<&str> = text.lines().collect();
+        assert_eq!(lines[2], "X NaN 0.0 0.0 -inf 0.0 0.0 NaN");
+        assert_eq!(lines[3], "X inf 0.0 0.0 1.0 0.0 0.0 0.5");
+        let back = read(&text).unwrap();
+        assert!(back[0].positions[0][0].is_nan());
+        assert_eq!(back[0].velocities[0][0], f64::NEG_INFINITY);
     }
 }
