@@ -191,3 +191,106 @@ pub fn read(path: &Path) -> Result<Vec<Frame>> {
     }
     Ok(out)
 }
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)]
+
+    use super::GsdWriter;
+    use edmd_core::output::background::Threaded;
+    use edmd_core::output::xyz::XyzWriter;
+    use edmd_core::output::{FrameSink, Schedule};
+    use edmd_core::runner::{Outputs, Request, Sampler};
+    use std::path::Path;
+
+    /// 40 discs in a box periodic along x with walls along y, 21 frames.
+    const SCENE_2D: &str = r#"{"dimension": 2, "box": {"size": [12.0, 10.0], "x": "periodic",
+      "y": "walls"}, "radius": 0.5, "generate": {"count": 40, "positions": "random",
+      "velocities": {"maxwell": {"temperature": 1.0}}}, "seed": 5, "stop": {"time": 10.0}}"#;
+    /// 30 beads on a line between walls.
+    const SCENE_1D: &str = r#"{"dimension": 1, "box": {"length": 40.0}, "radius": 0.5,
+      "generate": {"count": 30, "positions": "random",
+      "velocities": {"maxwell": {"temperature": 1.0}}}, "seed": 5, "stop": {"time": 10.0}}"#;
+
+    fn xyz(p: &Path) -> Box<dyn FrameSink> {
+        Box::new(XyzWriter::create(p).unwrap())
+    }
+    fn gsd(p: &Path) -> Box<dyn FrameSink> {
+        Box::new(GsdWriter::create(p).unwrap())
+    }
+    fn threaded_xyz(p: &Path) -> Box<dyn FrameSink> {
+        Box::new(Threaded::spawn("t", XyzWriter::create(p).unwrap(), 2).unwrap())
+    }
+    fn threaded_gsd(p: &Path) -> Box<dyn FrameSink> {
+        Box::new(Threaded::spawn("t", GsdWriter::create(p).unwrap(), 2).unwrap())
+    }
+
+    fn run(dim: u64, scene: &str, sinks: Vec<Box<dyn FrameSink>>) {
+        let samplers = sinks
+            .into_iter()
+            .map(|sink| Sampler {
+                schedule: Schedule::Every(0.5),
+                sink,
+            })
+            .collect();
+        let request = Request {
+            outputs: Outputs {
+                samplers,
+                ..Outputs::default()
+            },
+            ..Request::default()
+        };
+        crate::run::run_any(dim, scene, request).ok().unwrap();
+    }
+
+    #[test]
+    fn the_background_writer_writes_the_bytes_of_the_direct_one() {
+        let d = std::env::temp_dir().join(format!("edmd-threaded-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&d);
+        std::fs::create_dir_all(&d).unwrap();
+        for (dim, scene) in [(2, SCENE_2D), (1, SCENE_1D)] {
+            let f = |name: &str| d.join(format!("{dim}d-{name}"));
+            // One run: direct sinks first; of the background ones, the GSD writer is the last
+            // sink due, so it takes the frame's buffers and the XYZ writer gets a copy.
+            run(
+                dim,
+                scene,
+                vec![
+                    xyz(&f("direct.xyz")),
+                    gsd(&f("direct.gsd")),
+                    threaded_xyz(&f("copied.xyz")),
+                    threaded_gsd(&f("taken.gsd")),
+                ],
+            );
+            // The same run again, the background writers alone in the other order.
+            run(
+                dim,
+                scene,
+                vec![
+                    threaded_gsd(&f("copied.gsd")),
+                    threaded_xyz(&f("taken.xyz")),
+                ],
+            );
+            let direct_xyz = std::fs::read(f("direct.xyz")).unwrap();
+            let direct_gsd = std::fs::read(f("direct.gsd")).unwrap();
+            let frames = String::from_utf8_lossy(&direct_xyz)
+                .matches("Time=")
+                .count();
+            assert_eq!(frames, 21, "{dim}D");
+            for name in ["copied.xyz", "taken.xyz"] {
+                assert!(
+                    std::fs::read(f(name)).unwrap() == direct_xyz,
+                    "{dim}D {name}"
+                );
+            }
+            for name in ["copied.gsd", "taken.gsd"] {
+                assert!(
+                    std::fs::read(f(name)).unwrap() == direct_gsd,
+                    "{dim}D {name}"
+                );
+            }
+            assert_eq!(super::read(&f("taken.gsd")).unwrap().len(), 21);
+        }
+        std::fs::remove_dir_all(&d).unwrap();
+    }
+}

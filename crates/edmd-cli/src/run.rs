@@ -2,6 +2,7 @@
 //! and a clean stop with a checkpoint on SIGINT/SIGTERM.
 
 use crate::{read_scene, Failure};
+use edmd_core::output::background::{Threaded, DEFAULT_DEPTH};
 use edmd_core::output::{xyz::XyzWriter, FrameSink, OutputSpec, Schedule, TrajectoryFormat};
 use edmd_core::runner::{Monitor, Outputs, Progress, Request, RunOutput, Sampler};
 use edmd_core::EdmdError;
@@ -138,9 +139,19 @@ fn output_spec(a: &RunArgs, scene: &Value) -> Result<OutputSpec, Failure> {
 pub fn samplers(spec: &OutputSpec) -> Result<Vec<Sampler<'static>>, Failure> {
     let mut out = Vec::new();
     for t in &spec.trajectory {
+        // Each trajectory is written on its own thread: the event loop only hands frames over.
+        let what = t.file.display().to_string();
         let sink: Box<dyn FrameSink> = match t.format()? {
-            TrajectoryFormat::Xyz => Box::new(XyzWriter::create(&t.file)?),
-            TrajectoryFormat::Gsd => Box::new(crate::gsd::GsdWriter::create(&t.file)?),
+            TrajectoryFormat::Xyz => Box::new(Threaded::spawn(
+                what,
+                XyzWriter::create(&t.file)?,
+                DEFAULT_DEPTH,
+            )?),
+            TrajectoryFormat::Gsd => Box::new(Threaded::spawn(
+                what,
+                crate::gsd::GsdWriter::create(&t.file)?,
+                DEFAULT_DEPTH,
+            )?),
         };
         out.push(Sampler {
             schedule: Schedule::Every(t.every),

@@ -10,6 +10,7 @@
 //! The scene key `"output"` ([`OutputSpec`]) and the restart block `"restart"`
 //! ([`RestartSpec`]) are defined here so that every engine's scene accepts the same keys.
 
+pub mod background;
 pub mod thermo;
 pub mod xyz;
 
@@ -19,7 +20,7 @@ use std::path::{Path, PathBuf};
 
 /// One snapshot of the system at an exact time, in three dimensions whatever the engine's
 /// (unused coordinates are 0).
-#[derive(Debug, Clone, Default, PartialEq)]
+#[derive(Debug, Default, PartialEq)]
 pub struct Frame {
     /// Absolute simulation time.
     pub time: f64,
@@ -39,6 +40,34 @@ pub struct Frame {
     /// Hard walls at the low and high end of each direction (for pictures; an open end of a
     /// 1D line is `false`).
     pub walls: [[bool; 2]; 3],
+}
+
+/// `clone_from` reuses the vectors' allocations (a derived `Clone` would allocate new ones):
+/// what lets [`background::Threaded`] copy frames into recycled buffers without allocating.
+impl Clone for Frame {
+    fn clone(&self) -> Self {
+        Self {
+            time: self.time,
+            dimension: self.dimension,
+            positions: self.positions.clone(),
+            velocities: self.velocities.clone(),
+            radii: self.radii.clone(),
+            box_lengths: self.box_lengths,
+            periodic: self.periodic,
+            walls: self.walls,
+        }
+    }
+
+    fn clone_from(&mut self, source: &Self) {
+        self.time = source.time;
+        self.dimension = source.dimension;
+        self.positions.clone_from(&source.positions);
+        self.velocities.clone_from(&source.velocities);
+        self.radii.clone_from(&source.radii);
+        self.box_lengths = source.box_lengths;
+        self.periodic = source.periodic;
+        self.walls = source.walls;
+    }
 }
 
 impl Frame {
@@ -104,6 +133,13 @@ impl Frame {
 pub trait FrameSink {
     /// Takes one frame.
     fn write(&mut self, frame: &Frame) -> Result<()>;
+    /// Takes one frame and may keep its buffers, leaving in `frame` another one whose contents
+    /// are unspecified (the caller fills it anew before the next use). A sink that keeps
+    /// frames ([`background::Threaded`]) swaps buffers here instead of copying ~0.5 MB per
+    /// 10⁴ particles on the caller's thread. The default writes `frame` and leaves it as is.
+    fn write_take(&mut self, frame: &mut Frame) -> Result<()> {
+        self.write(frame)
+    }
     /// Makes everything written so far durable under the final name (called at the end of the
     /// run, also an interrupted one). The default does nothing.
     fn commit(self: Box<Self>) -> Result<()> {
