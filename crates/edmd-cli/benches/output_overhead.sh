@@ -1,18 +1,24 @@
 #!/usr/bin/env bash
 # Cost of the outputs: the same run (N = 10^4, one frame per unit of simulated time) with no
-# output, with an XYZ trajectory, a GSD trajectory, the thermo log, and all of them. Prints CPU
-# seconds (user + system, best of 5: steadier than wall time on a shared machine) and the
-# overhead against the run without outputs. Not a test: timings are reported, never asserted.
-# WORK=/dev/shm/x leaves the disk out of it.
+# output, with an XYZ trajectory, a GSD trajectory, the thermo log, and all of them. Reports,
+# for each, wall-clock seconds and CPU seconds (user + system), each the best of R rounds, and
+# the overhead of each against the run without outputs. Trajectories are written on a thread of
+# their own, so wall time (what the 10 % budget is about) and CPU time differ: CPU time counts
+# the writer thread's work too. The cases alternate within a round, so that a burst of load
+# from elsewhere hits all of them alike. Not a test: timings are reported, never asserted.
+# WORK=/dev/shm leaves the disk out of it.
 #
 #   bash crates/edmd-cli/benches/output_overhead.sh [path/to/release/edmd]
-#   DIM=2 T=30 bash crates/edmd-cli/benches/output_overhead.sh   (10^4 discs, φ = 0.3)
+#   DIM=2 T=100 WORK=/dev/shm bash crates/edmd-cli/benches/output_overhead.sh  (10^4 discs, φ = 0.3)
+#   DIM=1 T=300 WORK=/dev/shm bash crates/edmd-cli/benches/output_overhead.sh  (10^4 beads)
+#   R=9 ...  (rounds; default 5)
 set -euo pipefail
 root="$(cd "$(dirname "$0")/../../.." && pwd)"
 edmd="${1:-$root/target/release/edmd}"
 [ -x "$edmd" ] || { echo "build it first: cargo build --release -p edmd-cli"; exit 1; }
 work="$(mktemp -d -p "${WORK:-/tmp}")"; trap 'rm -rf "$work"' EXIT
 T="${T:-300}"
+R="${R:-5}"
 if [ "${DIM:-1}" = 2 ]; then
   # DIM=2: 10^4 discs at area fraction 0.3 in a periodic box.
   cat > "$work/n1e4.json" <<JSON
@@ -29,23 +35,40 @@ else
  "seed": 1, "stop": {"time": $T}}
 JSON
 fi
-best() {  # best CPU time of 5 runs of: edmd run n1e4.json "$@"
-  local b=99
-  for _ in 1 2 3 4 5; do
-    local t
-    t=$( { cd "$work" && /usr/bin/time -f "%U %S" "$edmd" run n1e4.json -q --no-progress "$@"; } 2>&1 | tail -1 | awk '{print $1 + $2}')
-    b=$(python3 -c "print(min($b, $t))")
+cases=("" "--xyz t.xyz --every 1" "--gsd t.gsd --every 1" "--thermo th.csv --every 1"
+       "--xyz t.xyz --gsd t.gsd --thermo th.csv --every 1")
+names=("no output" "--xyz" "--gsd" "--thermo" "--xyz --gsd --thermo")
+# Wall and CPU (user + system) seconds of one run, to the microsecond (/usr/bin/time rounds to
+# 10 ms, 4 % of the 1D run).
+measure='
+import os, subprocess, sys, time
+t = time.perf_counter()
+p = subprocess.Popen(sys.argv[1:])
+_, status, ru = os.wait4(p.pid, 0)
+wall = time.perf_counter() - t
+if status != 0:
+    sys.exit(f"failed: {sys.argv[1:]}")
+print(f"{wall:.6f} {ru.ru_utime + ru.ru_stime:.6f}")'
+declare -a wall cpu
+for i in "${!cases[@]}"; do wall[i]=99999; cpu[i]=99999; done
+for _ in $(seq "$R"); do
+  for i in "${!cases[@]}"; do
+    # shellcheck disable=SC2086
+    read -r e c < <(cd "$work" && python3 -c "$measure" "$edmd" run n1e4.json -q --no-progress ${cases[i]})
+    wall[i]=$(python3 -c "print(min(${wall[i]}, $e))")
+    cpu[i]=$(python3 -c "print(min(${cpu[i]}, $c))")
   done
-  echo "$b"
-}
-base=$(best)
+done
 collisions=$(cd "$work" && "$edmd" run n1e4.json -q --no-progress --summary s.json && python3 -c "import json; s=json.load(open('$work/s.json')); print(s['pair_collisions']+s['wall_collisions'])")
-printf "N = 10^4 (dimension ${DIM:-1}), t = 0..%s, %s collisions, one frame per unit time (%s frames)\n" "$T" "$collisions" "$((T + 1))"
-printf "%-28s %8.3f s\n" "no output" "$base"
-for case in "--xyz t.xyz --every 1" "--gsd t.gsd --every 1" "--thermo th.csv --every 1" \
-            "--xyz t.xyz --gsd t.gsd --thermo th.csv --every 1"; do
-  # shellcheck disable=SC2086
-  t=$(best $case)
-  printf "%-28s %8.3f s  overhead %5.1f %%\n" "${case%% --every 1}" "$t" \
-    "$(python3 -c "print(100*($t-$base)/$base)")"
+printf "N = 10^4 (dimension %s), t = 0..%s, %s collisions, one frame per unit time (%s frames), best of %s\n" \
+  "${DIM:-1}" "$T" "$collisions" "$((T + 1))" "$R"
+printf "%-22s %8s %9s %8s %9s\n" "outputs" "wall s" "overhead" "CPU s" "overhead"
+for i in "${!cases[@]}"; do
+  if [ "$i" = 0 ]; then
+    printf "%-22s %8.3f %9s %8.3f %9s\n" "${names[i]}" "${wall[i]}" "-" "${cpu[i]}" "-"
+  else
+    printf "%-22s %8.3f %8.1f%% %8.3f %8.1f%%\n" "${names[i]}" "${wall[i]}" \
+      "$(python3 -c "print(100*(${wall[i]}-${wall[0]})/${wall[0]})")" "${cpu[i]}" \
+      "$(python3 -c "print(100*(${cpu[i]}-${cpu[0]})/${cpu[0]})")"
+  fi
 done
