@@ -271,25 +271,24 @@ mod tests {
         std::fs::create_dir_all(&d).unwrap();
         for (dim, scene) in [(2, SCENE_2D), (1, SCENE_1D)] {
             let f = |name: &str| d.join(format!("{dim}d-{name}"));
-            // One run: direct sinks first; of the background ones, the GSD writer is the last
-            // sink due, so it takes the frame's buffers and the XYZ writer gets a copy.
+            // One run writing each file directly and through the background writer...
             run(
                 dim,
                 scene,
                 vec![
                     xyz(&f("direct.xyz")),
+                    threaded_gsd(&f("same-run.gsd")),
                     gsd(&f("direct.gsd")),
-                    threaded_xyz(&f("copied.xyz")),
-                    threaded_gsd(&f("taken.gsd")),
+                    threaded_xyz(&f("same-run.xyz")),
                 ],
             );
-            // The same run again, the background writers alone in the other order.
+            // ...and a run with the background writers alone.
             run(
                 dim,
                 scene,
                 vec![
-                    threaded_gsd(&f("copied.gsd")),
-                    threaded_xyz(&f("taken.xyz")),
+                    threaded_gsd(&f("own-run.gsd")),
+                    threaded_xyz(&f("own-run.xyz")),
                 ],
             );
             let direct_xyz = std::fs::read(f("direct.xyz")).unwrap();
@@ -298,19 +297,19 @@ mod tests {
                 .matches("Time=")
                 .count();
             assert_eq!(frames, 21, "{dim}D");
-            for name in ["copied.xyz", "taken.xyz"] {
+            for name in ["same-run.xyz", "own-run.xyz"] {
                 assert!(
                     std::fs::read(f(name)).unwrap() == direct_xyz,
                     "{dim}D {name}"
                 );
             }
-            for name in ["copied.gsd", "taken.gsd"] {
+            for name in ["same-run.gsd", "own-run.gsd"] {
                 assert!(
                     std::fs::read(f(name)).unwrap() == direct_gsd,
                     "{dim}D {name}"
                 );
             }
-            assert_eq!(super::read(&f("taken.gsd")).unwrap().len(), 21);
+            assert_eq!(super::read(&f("own-run.gsd")).unwrap().len(), 21);
         }
         std::fs::remove_dir_all(&d).unwrap();
     }

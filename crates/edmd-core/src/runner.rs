@@ -577,13 +577,6 @@ fn emit<M: Engine, S: Scheduler<M>, O: Observer, G: Fn(&O) -> &Tally>(
 ) -> Result<()> {
     let now = sim.now();
     let mut framed = false;
-    // The last sink due takes the frame's buffers (a background writer swaps instead of
-    // copying); the frame is filled anew at the next pause.
-    let mut due = w
-        .samplers
-        .iter()
-        .filter(|(_, next)| *next == Some(pause))
-        .count();
     for (s, next) in &mut w.samplers {
         if *next == Some(pause) {
             if !framed {
@@ -591,12 +584,7 @@ fn emit<M: Engine, S: Scheduler<M>, O: Observer, G: Fn(&O) -> &Tally>(
                 w.frame.time = sim.time();
                 framed = true;
             }
-            due -= 1;
-            if due == 0 {
-                s.sink.write_take(&mut w.frame)?;
-            } else {
-                s.sink.write(&w.frame)?;
-            }
+            s.sink.write(&w.frame)?;
             *next = s.schedule.first_after(pause);
         }
     }

@@ -42,8 +42,8 @@ pub struct Frame {
     pub walls: [[bool; 2]; 3],
 }
 
-/// `clone_from` reuses the vectors' allocations (a derived `Clone` would allocate new ones):
-/// what lets [`background::Threaded`] copy frames into recycled buffers without allocating.
+/// `clone_from` reuses the vectors' allocations (a derived `Clone` would allocate new ones),
+/// so that frames copied into recycled buffers ([`background::Threaded`]) cost no allocation.
 impl Clone for Frame {
     fn clone(&self) -> Self {
         Self {
@@ -133,13 +133,6 @@ impl Frame {
 pub trait FrameSink {
     /// Takes one frame.
     fn write(&mut self, frame: &Frame) -> Result<()>;
-    /// Takes one frame and may keep its buffers, leaving in `frame` another one whose contents
-    /// are unspecified (the caller fills it anew before the next use). A sink that keeps
-    /// frames ([`background::Threaded`]) swaps buffers here instead of copying ~0.5 MB per
-    /// 10⁴ particles on the caller's thread. The default writes `frame` and leaves it as is.
-    fn write_take(&mut self, frame: &mut Frame) -> Result<()> {
-        self.write(frame)
-    }
     /// Makes everything written so far durable under the final name (called at the end of the
     /// run, also an interrupted one). The default does nothing.
     fn commit(self: Box<Self>) -> Result<()> {
