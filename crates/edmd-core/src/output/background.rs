@@ -9,9 +9,10 @@
 //! - the loop hands a frame over as a compact copy (a parcel: the coordinates the engine
 //!   has, one radius when all are equal), which the writer thread expands again. The loop keeps
 //!   filling its one frame buffer, which stays in its cache, and writes ~0.16 MB per 10⁴ beads
-//!   into memory the other core last read, instead of ~0.56 MB: measured with `perf`, handing
-//!   the full frame's buffers over (swapping instead of copying) made the engine's frame fill
-//!   2.5 times slower and cost the loop more than copying;
+//!   into memory the other core last read, instead of ~0.56 MB. Handing the frame's own
+//!   buffers over instead (swapping, no copy) was tried and measured with `perf`: the engine's
+//!   frame fill, writing into buffers that came back from the other core, got 2.5 times slower
+//!   and the loop paid more per frame than it does now;
 //! - parcels come back from the writer through a second channel, so a run allocates a handful
 //!   of them, not one per frame;
 //! - the queue holds [`DEFAULT_DEPTH`] frames: a writer slower than the simulation makes the
