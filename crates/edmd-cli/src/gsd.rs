@@ -11,11 +11,21 @@ use hoomd_gsd::file_layer::GsdFile;
 use std::path::{Path, PathBuf};
 
 /// Streams frames into a GSD file.
+///
+/// The `f32` arrays are converted into buffers kept from frame to frame and handed to
+/// `hoomd-gsd` as plain slices, so that its value-by-value encoder runs a plain copy loop
+/// (converting lazily inside it cost ~10 % more per frame, measured with `perf` on a 10⁴-bead
+/// run). What remains of a frame's cost (~0.3 ms for 10⁴ particles) is that encoder (~¾) and
+/// the write itself; `edmd run` does both on a background thread
+/// ([`edmd_core::output::background`]).
 pub struct GsdWriter {
     file: Option<GsdFile>,
     path: PathBuf,
     tmp: PathBuf,
     step: u64,
+    positions: Vec<[f32; 3]>,
+    velocities: Vec<[f32; 3]>,
+    diameters: Vec<f32>,
 }
 
 fn gsd_error(path: &Path, e: impl std::fmt::Display) -> EdmdError {
@@ -36,6 +46,9 @@ impl GsdWriter {
             path: path.to_path_buf(),
             tmp,
             step: 0,
+            positions: Vec::new(),
+            velocities: Vec::new(),
+            diameters: Vec::new(),
         })
     }
 
@@ -63,30 +76,38 @@ impl GsdWriter {
         file.write_arrays("particles/types", [types]).map_err(e)?;
         file.write_scalars("particles/typeid", std::iter::repeat_n(0u32, n))
             .map_err(e)?;
-        let d = f.dimension;
-        let centre = |p: &[f64; 3]| -> [f32; 3] {
-            std::array::from_fn(|k| {
-                if k < d {
-                    (p[k] - 0.5 * f.box_lengths[k]) as f32
-                } else {
-                    0.0
-                }
-            })
-        };
-        file.write_arrays("particles/position", f.positions.iter().map(centre))
+        // Box-centred positions; coordinates the engine does not have stay 0.
+        let h = f.box_lengths.map(|l| 0.5 * l);
+        let centre = |x: f64, k: usize| (x - h[k]) as f32;
+        self.positions.clear();
+        match f.dimension {
+            0 => self.positions.resize(n, [0.0; 3]),
+            1 => self
+                .positions
+                .extend(f.positions.iter().map(|p| [centre(p[0], 0), 0.0, 0.0])),
+            2 => self.positions.extend(
+                f.positions
+                    .iter()
+                    .map(|p| [centre(p[0], 0), centre(p[1], 1), 0.0]),
+            ),
+            _ => self.positions.extend(
+                f.positions
+                    .iter()
+                    .map(|p| [centre(p[0], 0), centre(p[1], 1), centre(p[2], 2)]),
+            ),
+        }
+        self.velocities.clear();
+        self.velocities
+            .extend(f.velocities.iter().map(|v| v.map(|x| x as f32)));
+        self.diameters.clear();
+        self.diameters
+            .extend(f.radii.iter().map(|r| (2.0 * r) as f32));
+        file.write_arrays("particles/position", self.positions.iter().copied())
             .map_err(e)?;
-        file.write_arrays(
-            "particles/velocity",
-            f.velocities
-                .iter()
-                .map(|v| -> [f32; 3] { std::array::from_fn(|k| v[k] as f32) }),
-        )
-        .map_err(e)?;
-        file.write_scalars(
-            "particles/diameter",
-            f.radii.iter().map(|r| (2.0 * r) as f32),
-        )
-        .map_err(e)?;
+        file.write_arrays("particles/velocity", self.velocities.iter().copied())
+            .map_err(e)?;
+        file.write_scalars("particles/diameter", self.diameters.iter().copied())
+            .map_err(e)?;
         file.write_scalars("log/edmd/time", [f.time]).map_err(e)?;
         file.end_frame().map_err(|e| e.to_string())?;
         self.step += 1;
@@ -190,4 +211,106 @@ pub fn read(path: &Path) -> Result<Vec<Frame>> {
         });
     }
     Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)]
+
+    use super::GsdWriter;
+    use edmd_core::output::background::Threaded;
+    use edmd_core::output::xyz::XyzWriter;
+    use edmd_core::output::{FrameSink, Schedule};
+    use edmd_core::runner::{Outputs, Request, Sampler};
+    use std::path::Path;
+
+    /// 40 discs in a box periodic along x with walls along y, 21 frames.
+    const SCENE_2D: &str = r#"{"dimension": 2, "box": {"size": [12.0, 10.0], "x": "periodic",
+      "y": "walls"}, "radius": 0.5, "generate": {"count": 40, "positions": "random",
+      "velocities": {"maxwell": {"temperature": 1.0}}}, "seed": 5, "stop": {"time": 10.0}}"#;
+    /// 30 beads on a line between walls.
+    const SCENE_1D: &str = r#"{"dimension": 1, "box": {"length": 40.0}, "radius": 0.5,
+      "generate": {"count": 30, "positions": "random",
+      "velocities": {"maxwell": {"temperature": 1.0}}}, "seed": 5, "stop": {"time": 10.0}}"#;
+
+    fn xyz(p: &Path) -> Box<dyn FrameSink> {
+        Box::new(XyzWriter::create(p).unwrap())
+    }
+    fn gsd(p: &Path) -> Box<dyn FrameSink> {
+        Box::new(GsdWriter::create(p).unwrap())
+    }
+    fn threaded_xyz(p: &Path) -> Box<dyn FrameSink> {
+        Box::new(Threaded::spawn("t", XyzWriter::create(p).unwrap(), 2).unwrap())
+    }
+    fn threaded_gsd(p: &Path) -> Box<dyn FrameSink> {
+        Box::new(Threaded::spawn("t", GsdWriter::create(p).unwrap(), 2).unwrap())
+    }
+
+    fn run(dim: u64, scene: &str, sinks: Vec<Box<dyn FrameSink>>) {
+        let samplers = sinks
+            .into_iter()
+            .map(|sink| Sampler {
+                schedule: Schedule::Every(0.5),
+                sink,
+            })
+            .collect();
+        let request = Request {
+            outputs: Outputs {
+                samplers,
+                ..Outputs::default()
+            },
+            ..Request::default()
+        };
+        crate::run::run_any(dim, scene, request).ok().unwrap();
+    }
+
+    #[test]
+    fn the_background_writer_writes_the_bytes_of_the_direct_one() {
+        let d = std::env::temp_dir().join(format!("edmd-threaded-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&d);
+        std::fs::create_dir_all(&d).unwrap();
+        for (dim, scene) in [(2, SCENE_2D), (1, SCENE_1D)] {
+            let f = |name: &str| d.join(format!("{dim}d-{name}"));
+            // One run writing each file directly and through the background writer...
+            run(
+                dim,
+                scene,
+                vec![
+                    xyz(&f("direct.xyz")),
+                    threaded_gsd(&f("same-run.gsd")),
+                    gsd(&f("direct.gsd")),
+                    threaded_xyz(&f("same-run.xyz")),
+                ],
+            );
+            // ...and a run with the background writers alone.
+            run(
+                dim,
+                scene,
+                vec![
+                    threaded_gsd(&f("own-run.gsd")),
+                    threaded_xyz(&f("own-run.xyz")),
+                ],
+            );
+            let direct_xyz = std::fs::read(f("direct.xyz")).unwrap();
+            let direct_gsd = std::fs::read(f("direct.gsd")).unwrap();
+            let frames = String::from_utf8_lossy(&direct_xyz)
+                .matches("Time=")
+                .count();
+            assert_eq!(frames, 21, "{dim}D");
+            for name in ["same-run.xyz", "own-run.xyz"] {
+                assert!(
+                    std::fs::read(f(name)).unwrap() == direct_xyz,
+                    "{dim}D {name}"
+                );
+            }
+            for name in ["same-run.gsd", "own-run.gsd"] {
+                assert!(
+                    std::fs::read(f(name)).unwrap() == direct_gsd,
+                    "{dim}D {name}"
+                );
+            }
+            assert_eq!(super::read(&f("own-run.gsd")).unwrap().len(), 21);
+        }
+        std::fs::remove_dir_all(&d).unwrap();
+    }
 }
