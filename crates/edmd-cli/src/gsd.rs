@@ -21,7 +21,7 @@ use std::path::{Path, PathBuf};
 pub struct GsdWriter {
     file: Option<GsdFile>,
     path: PathBuf,
-    tmp: PathBuf,
+    staging: edmd_core::io::Staging,
     step: u64,
     positions: Vec<[f32; 3]>,
     velocities: Vec<[f32; 3]>,
@@ -38,13 +38,14 @@ fn gsd_error(path: &Path, e: impl std::fmt::Display) -> EdmdError {
 impl GsdWriter {
     /// Starts writing `path`.
     pub fn create(path: &Path) -> Result<Self> {
-        let tmp = edmd_core::io::temporary_path(path);
+        let staging = edmd_core::io::Staging::for_path(path)?;
+        let tmp = staging.write.clone();
         let app = format!("edmd {}", env!("CARGO_PKG_VERSION"));
         let file = GsdFile::create(&tmp, &app, "hoomd", (1, 4)).map_err(|e| gsd_error(path, e))?;
         Ok(Self {
             file: Some(file),
             path: path.to_path_buf(),
-            tmp,
+            staging,
             step: 0,
             positions: Vec::new(),
             velocities: Vec::new(),
@@ -123,9 +124,14 @@ impl FrameSink for GsdWriter {
 
     fn commit(mut self: Box<Self>) -> Result<()> {
         if let Some(mut f) = self.file.take() {
-            f.sync_all().map_err(|e| gsd_error(&self.path, e))?;
+            if self.staging.rename_to.is_some() {
+                f.sync_all().map_err(|e| gsd_error(&self.path, e))?;
+            }
             drop(f);
-            std::fs::rename(&self.tmp, &self.path).map_err(|e| EdmdError::io(&self.path, &e))?;
+            if let Some(to) = &self.staging.rename_to {
+                std::fs::rename(&self.staging.write, to)
+                    .map_err(|e| EdmdError::io(&self.path, &e))?;
+            }
         }
         Ok(())
     }
@@ -134,7 +140,7 @@ impl FrameSink for GsdWriter {
 impl Drop for GsdWriter {
     fn drop(&mut self) {
         if self.file.take().is_some() {
-            let _ = std::fs::remove_file(&self.tmp);
+            self.staging.discard();
         }
     }
 }

@@ -1,4 +1,12 @@
 //! Atomic file output: a run never leaves a half-written file behind.
+//!
+//! Output for `path` is written to a temporary file next to it and renamed over it when
+//! complete ([`Staging`]). Two kinds of target are treated differently, because renaming over
+//! them would be wrong: a path that names a device, a FIFO or a socket (`/dev/null`,
+//! `/dev/stdout`, a named pipe) is written in place — a rename would replace the device node
+//! with a regular file, and there is nothing to protect there anyway — and a symbolic link is
+//! resolved first, so that the file it points to is replaced and the link stays. A directory
+//! is an error at once, not after the run.
 
 use crate::error::{EdmdError, Result};
 use std::io::Write;
@@ -14,18 +22,74 @@ pub fn temporary_path(path: &Path) -> PathBuf {
     path.with_file_name(format!(".{name}.{}.tmp", std::process::id()))
 }
 
+/// Where output meant for a path is written, and what [`Staging::commit`] then does.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Staging {
+    /// The file to write.
+    pub write: PathBuf,
+    /// The final name to rename `write` to at commit; `None` when `write` is the target
+    /// itself (a device or a pipe).
+    pub rename_to: Option<PathBuf>,
+}
+
+impl Staging {
+    /// Decides how to write `path` (see the module docs).
+    pub fn for_path(path: &Path) -> Result<Self> {
+        match std::fs::metadata(path) {
+            Ok(m) if m.is_dir() => Err(EdmdError::Io {
+                path: path.display().to_string(),
+                message: "is a directory, not a file".into(),
+            }),
+            Ok(m) if !m.is_file() => Ok(Self {
+                write: path.to_path_buf(),
+                rename_to: None,
+            }),
+            _ => {
+                let is_link = std::fs::symlink_metadata(path)
+                    .map(|m| m.file_type().is_symlink())
+                    .unwrap_or(false);
+                let real = if is_link {
+                    std::fs::canonicalize(path).unwrap_or_else(|_| path.to_path_buf())
+                } else {
+                    path.to_path_buf()
+                };
+                Ok(Self {
+                    write: temporary_path(&real),
+                    rename_to: Some(real),
+                })
+            }
+        }
+    }
+
+    /// Makes the written file durable under its final name: `sync_all` on `file` (skipped
+    /// for devices and pipes, which cannot be synced), then the rename.
+    pub fn commit(&self, file: &std::fs::File) -> std::io::Result<()> {
+        if let Some(to) = &self.rename_to {
+            file.sync_all()?;
+            std::fs::rename(&self.write, to)?;
+        }
+        Ok(())
+    }
+
+    /// Removes the temporary file of an abandoned write (nothing for in-place targets).
+    pub fn discard(&self) {
+        if self.rename_to.is_some() {
+            let _ = std::fs::remove_file(&self.write);
+        }
+    }
+}
+
 /// Writes `bytes` to `path` atomically: to a temporary file in the same folder, flushed to
-/// disk, then renamed over `path`.
+/// disk, then renamed over `path` (in place for devices and pipes, see [`Staging`]).
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
-    let tmp = temporary_path(path);
+    let staging = Staging::for_path(path)?;
     let result = (|| {
-        let mut f = std::fs::File::create(&tmp)?;
+        let mut f = std::fs::File::create(&staging.write)?;
         f.write_all(bytes)?;
-        f.sync_all()?;
-        std::fs::rename(&tmp, path)
+        staging.commit(&f)
     })();
     result.map_err(|e| {
-        let _ = std::fs::remove_file(&tmp);
+        staging.discard();
         EdmdError::io(path, &e)
     })
 }
@@ -35,18 +99,18 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
 #[derive(Debug)]
 pub struct AtomicFile {
     path: PathBuf,
-    tmp: PathBuf,
+    staging: Staging,
     out: Option<std::io::BufWriter<std::fs::File>>,
 }
 
 impl AtomicFile {
     /// Starts writing `path`.
     pub fn create(path: &Path) -> Result<Self> {
-        let tmp = temporary_path(path);
-        let f = std::fs::File::create(&tmp).map_err(|e| EdmdError::io(path, &e))?;
+        let staging = Staging::for_path(path)?;
+        let f = std::fs::File::create(&staging.write).map_err(|e| EdmdError::io(path, &e))?;
         Ok(Self {
             path: path.to_path_buf(),
-            tmp,
+            staging,
             out: Some(std::io::BufWriter::with_capacity(1 << 16, f)),
         })
     }
@@ -67,8 +131,7 @@ impl AtomicFile {
         let out = self.out.take().expect("AtomicFile committed twice");
         let r = (|| {
             let f = out.into_inner().map_err(|e| e.into_error())?;
-            f.sync_all()?;
-            std::fs::rename(&self.tmp, &path)
+            self.staging.commit(&f)
         })();
         r.map_err(|e| EdmdError::io(&path, &e))
     }
@@ -77,7 +140,7 @@ impl AtomicFile {
 impl Drop for AtomicFile {
     fn drop(&mut self) {
         if self.out.is_some() {
-            let _ = std::fs::remove_file(&self.tmp);
+            self.staging.discard();
         }
     }
 }
@@ -103,6 +166,41 @@ mod tests {
         assert_eq!(std::fs::read_to_string(&p).unwrap(), "y\n");
         write_atomic(&p, b"z").unwrap();
         assert_eq!(std::fs::read_to_string(&p).unwrap(), "z");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn a_device_is_written_in_place_a_link_keeps_pointing_at_its_file_and_a_directory_is_refused() {
+        // Renaming over /dev/null would replace the device with a regular file (as root).
+        let null = Path::new("/dev/null");
+        if null.exists() {
+            let s = Staging::for_path(null).unwrap();
+            assert_eq!(s.rename_to, None);
+            assert_eq!(s.write, null);
+            // Only because the decision above is "in place" is it safe to write here.
+            write_atomic(null, b"discarded").unwrap();
+            let mut f = AtomicFile::create(null).unwrap();
+            writeln!(f.writer(), "discarded").unwrap();
+            f.commit().unwrap();
+            assert!(!std::fs::metadata(null).unwrap().is_file());
+        }
+        let dir = std::env::temp_dir().join(format!("edmd-io-link-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let real = dir.join("real.csv");
+        let link = dir.join("link.csv");
+        std::fs::write(&real, "old").unwrap();
+        #[cfg(unix)]
+        {
+            std::os::unix::fs::symlink(&real, &link).unwrap();
+            write_atomic(&link, b"new").unwrap();
+            assert!(std::fs::symlink_metadata(&link)
+                .unwrap()
+                .file_type()
+                .is_symlink());
+            assert_eq!(std::fs::read_to_string(&real).unwrap(), "new");
+        }
+        let e = AtomicFile::create(&dir).unwrap_err().to_string();
+        assert!(e.contains("is a directory"), "{e}");
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }
