@@ -5,7 +5,11 @@
 # the overhead of each against the run without outputs. Trajectories are written on a thread of
 # their own, so wall time (what the 10 % budget is about) and CPU time differ: CPU time counts
 # the writer thread's work too. The cases alternate within a round, so that a burst of load
-# from elsewhere hits all of them alike. Not a test: timings are reported, never asserted.
+# from elsewhere hits all of them alike. The last column is the event loop's own share: the
+# summary's `output_seconds` (wall time spent taking frames, handing them to the writer thread,
+# writing thermo rows) over the run's `wall_seconds`, the smallest of the R rounds: what the
+# outputs cost when the writer thread has a core of its own, whatever else loads the machine.
+# Not a test: timings are reported, never asserted.
 # WORK=/dev/shm leaves the disk out of it.
 #
 #   bash crates/edmd-cli/benches/output_overhead.sh [path/to/release/edmd]
@@ -48,27 +52,32 @@ _, status, ru = os.wait4(p.pid, 0)
 wall = time.perf_counter() - t
 if status != 0:
     sys.exit(f"failed: {sys.argv[1:]}")
-print(f"{wall:.6f} {ru.ru_utime + ru.ru_stime:.6f}")'
-declare -a wall cpu
-for i in "${!cases[@]}"; do wall[i]=99999; cpu[i]=99999; done
+import json
+s = json.load(open("s.json"))
+share = s["output_seconds"] / s["wall_seconds"] if s["wall_seconds"] > 0 else 0.0
+print(f"{wall:.6f} {ru.ru_utime + ru.ru_stime:.6f} {share:.6f}")'
+declare -a wall cpu share
+for i in "${!cases[@]}"; do wall[i]=99999; cpu[i]=99999; share[i]=99999; done
 for _ in $(seq "$R"); do
   for i in "${!cases[@]}"; do
     # shellcheck disable=SC2086
-    read -r e c < <(cd "$work" && python3 -c "$measure" "$edmd" run n1e4.json -q --no-progress ${cases[i]})
+    read -r e c f < <(cd "$work" && python3 -c "$measure" "$edmd" run n1e4.json -q --no-progress --summary s.json ${cases[i]})
     wall[i]=$(python3 -c "print(min(${wall[i]}, $e))")
     cpu[i]=$(python3 -c "print(min(${cpu[i]}, $c))")
+    share[i]=$(python3 -c "print(min(${share[i]}, $f))")
   done
 done
 collisions=$(cd "$work" && "$edmd" run n1e4.json -q --no-progress --summary s.json && python3 -c "import json; s=json.load(open('$work/s.json')); print(s['pair_collisions']+s['wall_collisions'])")
 printf "N = 10^4 (dimension %s), t = 0..%s, %s collisions, one frame per unit time (%s frames), best of %s\n" \
   "${DIM:-1}" "$T" "$collisions" "$((T + 1))" "$R"
-printf "%-22s %8s %9s %8s %9s\n" "outputs" "wall s" "overhead" "CPU s" "overhead"
+printf "%-22s %8s %9s %8s %9s %12s\n" "outputs" "wall s" "overhead" "CPU s" "overhead" "event loop"
 for i in "${!cases[@]}"; do
   if [ "$i" = 0 ]; then
-    printf "%-22s %8.3f %9s %8.3f %9s\n" "${names[i]}" "${wall[i]}" "-" "${cpu[i]}" "-"
+    printf "%-22s %8.3f %9s %8.3f %9s %12s\n" "${names[i]}" "${wall[i]}" "-" "${cpu[i]}" "-" "-"
   else
-    printf "%-22s %8.3f %8.1f%% %8.3f %8.1f%%\n" "${names[i]}" "${wall[i]}" \
+    printf "%-22s %8.3f %8.1f%% %8.3f %8.1f%% %11.1f%%\n" "${names[i]}" "${wall[i]}" \
       "$(python3 -c "print(100*(${wall[i]}-${wall[0]})/${wall[0]})")" "${cpu[i]}" \
-      "$(python3 -c "print(100*(${cpu[i]}-${cpu[0]})/${cpu[0]})")"
+      "$(python3 -c "print(100*(${cpu[i]}-${cpu[0]})/${cpu[0]})")" \
+      "$(python3 -c "print(100*${share[i]})")"
   fi
 done

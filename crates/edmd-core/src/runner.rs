@@ -364,6 +364,10 @@ where
     let ke0 = sim.model.kinetic_energy();
     let start = sim.time();
     let clock = Instant::now();
+    // Wall time the event loop spends on outputs (frames taken and handed over, thermo rows,
+    // restart files): what outputs cost the run when trajectory writers have a core of their
+    // own. Reported as `output_seconds`.
+    let mut output_seconds = 0.0;
     let Outputs {
         samplers,
         thermo,
@@ -437,7 +441,9 @@ where
             }
             Status::Completed if !pause.is_finite() => end = Some(Status::Completed),
             Status::Completed => {
+                let t = Instant::now();
                 emit(&mut sim, &mut w, pause, &tally_of, scene.as_ref(), c0)?;
+                output_seconds += t.elapsed().as_secs_f64();
                 if pause >= stop_time || (opts.stop == Stop::Quiescent && quiescent(&mut sim)) {
                     end = Some(Status::Completed);
                 }
@@ -483,6 +489,7 @@ where
     }
     let counts = sim.counts();
     let mut summary = summarise(&sim, tally_of(&sim.observer), &status, ke0, seconds, opts);
+    summary.insert("output_seconds".into(), json!(output_seconds));
     if interrupted {
         summary.insert("status".into(), json!("interrupted"));
         summary.insert(
