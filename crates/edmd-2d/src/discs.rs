@@ -23,6 +23,7 @@ use edmd_core::{
     Tally, WallCollision,
 };
 use serde_json::{json, Map, Value};
+use std::cell::Cell;
 
 /// A disc: position at its own clock, velocity, clock and collision counter.
 pub type Disc = Particle<Vec2>;
@@ -44,7 +45,34 @@ pub struct Discs<R> {
     /// Per axis: lowest and highest centre coordinate between walls (R, L − R).
     range: [(f64, f64); 2],
     rule: R,
+    /// Per disc: the earliest pair event among all it has predicted since its trajectory last
+    /// changed (see [`Reserve`]).
+    reserve: Vec<Cell<Reserve>>,
 }
+
+/// A disc's earliest pair event among all the pairs it has predicted since its last full
+/// prediction, so that after a cell crossing only the line of three cells the crossing makes
+/// adjacent needs predicting ([`Model::earliest_regrouped`]): at φ = 0.3 a collision brings 1.3
+/// crossings, and a crossing predicted from 3 cells instead of 9 costs about a third.
+///
+/// Why the events stay the same: every other pair the disc predicted is no earlier than the
+/// kept one while the kept one is valid (its partner has not collided: the disc itself has not,
+/// or it would have predicted in full); a pair whose partner has changed, or that became
+/// adjacent since, was predicted by that partner, which then holds it or an earlier event. If
+/// the kept partner has collided, the next crossing predicts in full. `time` NaN: nothing kept
+/// yet; `partner` NONE: kept, and there is no pair.
+#[derive(Debug, Clone, Copy)]
+struct Reserve {
+    time: f64,
+    partner: u32,
+    count: u32,
+}
+
+const NO_RESERVE: Reserve = Reserve {
+    time: f64::NAN,
+    partner: NONE,
+    count: 0,
+};
 
 impl<R: CollisionRule> Discs<R> {
     /// Builds the model from a checked system ([`System::check`] is called here), with every
@@ -151,6 +179,7 @@ impl<R: CollisionRule> Discs<R> {
             mass: system.mass,
             range,
             rule,
+            reserve: vec![Cell::new(NO_RESERVE); n],
         }
     }
 
@@ -202,15 +231,19 @@ impl<R: CollisionRule> Discs<R> {
         [self.grid.axes[0].n, self.grid.axes[1].n]
     }
 
-    /// Bytes the model holds on the heap (discs, cell links, cell heads), for memory accounting.
+    /// Bytes the model holds on the heap (discs, cell links, kept pairs, cell heads), for memory
+    /// accounting.
     pub fn memory_bytes(&self) -> usize {
         self.discs.capacity() * std::mem::size_of::<Disc>()
             + self.links.capacity() * std::mem::size_of::<Link>()
+            + self.reserve.capacity() * std::mem::size_of::<Cell<Reserve>>()
             + self.grid.head.capacity() * std::mem::size_of::<u32>()
     }
 
-    /// Bytes per disc of the per-disc data (disc state plus cell link).
-    pub const BYTES_PER_DISC: usize = std::mem::size_of::<Disc>() + std::mem::size_of::<Link>();
+    /// Bytes per disc of the per-disc data (disc state, cell link, kept pair).
+    pub const BYTES_PER_DISC: usize = std::mem::size_of::<Disc>()
+        + std::mem::size_of::<Link>()
+        + std::mem::size_of::<Cell<Reserve>>();
 
     /// The displacement from disc `i` to disc `j` at time `t`, nearest image.
     pub fn separation(&self, i: usize, j: usize, t: f64) -> Vec2 {
@@ -460,6 +493,107 @@ impl<R: CollisionRule> Discs<R> {
         }
     }
 
+    /// The earliest pair of disc `i` (in cell `ci`) with the discs of the cells `xs` × `ys`, as
+    /// `(time, lo, hi)` or `(∞, NONE, NONE)`: [`Discs::pairs_in`]'s arithmetic, bit for bit,
+    /// keeping only the minimum. Boxes in [`AxisMode::Images`] never come here.
+    #[inline]
+    fn pair_minimum(&self, i: usize, ci: [u32; 2], xs: &[u32], ys: &[u32]) -> (f64, u32, u32) {
+        let axes = &self.grid.axes;
+        let shift = |a: usize, cj: u32| -> (f64, f64) {
+            let ax = &axes[a];
+            if ax.mode == AxisMode::Cells {
+                (ax.shift(ci[a], cj), ax.shift(cj, ci[a]))
+            } else {
+                (0.0, 0.0)
+            }
+        };
+        let me = self.discs[i];
+        let sigma = self.sigma;
+        let iu = i as u32;
+        let mut best = (f64::INFINITY, NONE, NONE);
+        for &cy in ys {
+            let (sy_lo, sy_hi) = shift(1, cy);
+            for &cx in xs {
+                let (sx_lo, sx_hi) = shift(0, cx);
+                let mut j = self.grid.head[self.grid.join([cx, cy]) as usize];
+                while j != NONE {
+                    let ju = j as usize;
+                    let other = &self.discs[ju];
+                    if ju != i {
+                        let (lo, hi, s) = if i < ju {
+                            (&me, other, Vec2::new(sx_lo, sy_lo))
+                        } else {
+                            (other, &me, Vec2::new(sx_hi, sy_hi))
+                        };
+                        let t0 = lo.t.max(hi.t);
+                        let d = (hi.position_at(t0) - lo.position_at(t0)) + s;
+                        let u = hi.v - lo.v;
+                        if let Some(dt) = contact_time(d, u, sigma) {
+                            let key = if i < ju {
+                                (t0 + dt, iu, j)
+                            } else {
+                                (t0 + dt, j, iu)
+                            };
+                            if key < best {
+                                best = key;
+                            }
+                        }
+                    }
+                    j = self.links[ju].next;
+                }
+            }
+        }
+        best
+    }
+
+    /// Remembers `pair` (from [`Discs::pair_minimum`]) as disc `i`'s [`Reserve`].
+    #[inline]
+    fn keep(&self, i: usize, (t, lo, hi): (f64, u32, u32)) {
+        let r = if lo == NONE {
+            Reserve {
+                time: f64::INFINITY,
+                partner: NONE,
+                count: 0,
+            }
+        } else {
+            let p = if lo as usize == i { hi } else { lo };
+            Reserve {
+                time: t,
+                partner: p,
+                count: self.discs[p as usize].count,
+            }
+        };
+        self.reserve[i].set(r);
+    }
+
+    /// The pair event `(time, lo, hi)` found by [`Discs::pair_minima`], if any.
+    #[inline]
+    fn pair_event(&self, (t, lo, hi): (f64, u32, u32)) -> Option<Event> {
+        (lo != NONE).then(|| {
+            let (lo, hi) = (lo as usize, hi as usize);
+            Event::pair(t, lo, self.discs[lo].count, hi, self.discs[hi].count)
+        })
+    }
+
+    /// Disc `i`'s boundary events (walls and wraps ahead, its next cell crossing) folded into
+    /// `best`.
+    #[inline]
+    fn boundary_minimum(&self, i: usize, c: [u32; 2], best: &mut Event) {
+        let outer = self.outer_axes(i, c);
+        for e in [
+            self.wall_event(i, outer),
+            self.wrap_event(i, outer),
+            self.cell_crossing_event(i, c),
+        ]
+        .into_iter()
+        .flatten()
+        {
+            if e < *best {
+                *best = e;
+            }
+        }
+    }
+
     /// Moves disc `i` into cell `c`.
     #[inline]
     fn relink(&mut self, i: usize, c: [u32; 2]) {
@@ -597,6 +731,74 @@ impl<R: CollisionRule> Model for Discs<R> {
         if let Some(e) = self.cell_crossing_event(i, c) {
             sink(e);
         }
+    }
+
+    /// The minimum of [`Model::predict`]'s events, remembering the best pair ([`Reserve`]).
+    fn earliest(&self, i: usize) -> Event {
+        let axes = &self.grid.axes;
+        let mut best = Event::NEVER;
+        if axes[0].mode == AxisMode::Images || axes[1].mode == AxisMode::Images {
+            self.predict(i, &mut |e: Event| {
+                if e < best {
+                    best = e;
+                }
+            });
+            return best;
+        }
+        let c = self.grid.split(self.links[i].cell);
+        let (xs, nx) = axes[0].neighbours(c[0]);
+        let (ys, ny) = axes[1].neighbours(c[1]);
+        let pair = self.pair_minimum(i, c, &xs[..nx], &ys[..ny]);
+        self.keep(i, pair);
+        if let Some(e) = self.pair_event(pair) {
+            best = e;
+        }
+        self.boundary_minimum(i, c, &mut best);
+        best
+    }
+
+    /// After a cell crossing: the kept pair ([`Reserve`], if its partner has not collided
+    /// since) against the pairs with the line of cells the crossing made adjacent, then the
+    /// boundary events. Falls back to [`Model::earliest`] when nothing valid was kept.
+    fn earliest_regrouped(&self, i: usize) -> Event {
+        let r = self.reserve[i].get();
+        if r.time.is_nan() {
+            return self.earliest(i);
+        }
+        let mut pair = (f64::INFINITY, NONE, NONE);
+        if r.partner != NONE {
+            let p = r.partner;
+            if self.discs[p as usize].count != r.count {
+                return self.earliest(i);
+            }
+            let iu = i as u32;
+            pair = if iu < p {
+                (r.time, iu, p)
+            } else {
+                (r.time, p, iu)
+            };
+        }
+        let l = &self.links[i];
+        let a = usize::from(l.face / 2);
+        let c = self.grid.split(l.cell);
+        if let Some(b) = self.grid.axes[a].beyond(c[a], l.face % 2 == 1) {
+            let o = 1 - a;
+            let (others, no) = self.grid.axes[o].neighbours(c[o]);
+            let line = [b];
+            let new = if a == 0 {
+                self.pair_minimum(i, c, &line, &others[..no])
+            } else {
+                self.pair_minimum(i, c, &others[..no], &line)
+            };
+            if new < pair {
+                pair = new;
+            }
+        }
+        // The minimum over everything `i` has seen stays a valid reserve for the next crossing.
+        self.keep(i, pair);
+        let mut best = self.pair_event(pair).unwrap_or(Event::NEVER);
+        self.boundary_minimum(i, c, &mut best);
+        best
     }
 
     fn predict_regrouped<F: FnMut(Event)>(&self, i: usize, sink: &mut F) {

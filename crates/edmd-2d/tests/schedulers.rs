@@ -122,3 +122,34 @@ fn a_periodic_axis_too_short_for_three_cells_falls_back_to_images_and_still_agre
     assert_eq!(Discs::new(&s, Elastic).unwrap().cells()[1], 1);
     assert_identical(&s, "short periodic axis");
 }
+
+/// The one-event-per-disc queues predict a cell crossing from the pair they kept at the last
+/// full prediction plus the line of cells the crossing adds (`Model::earliest_regrouped`); the
+/// heap predicts everything anew (`predict_regrouped` into a heap that keeps every event). Over
+/// long runs of many discs — every way a partner can move, collide or cross meanwhile — the
+/// collisions must stay the same bits.
+#[test]
+fn crossings_predicted_from_the_kept_pair_give_the_heap_sequence_over_long_runs() {
+    for (boundary, phi, seed) in [
+        ([Boundary::Periodic; 2], 0.2, 51),
+        ([Boundary::Periodic; 2], 0.3, 52),
+        ([Boundary::Periodic; 2], 0.6, 53),
+        ([Boundary::Walls; 2], 0.3, 54),
+        ([Boundary::Periodic, Boundary::Walls], 0.45, 55),
+    ] {
+        let s = common::system(boundary, 400, phi, seed);
+        let k = 60_000;
+        let heap = run_with(&s, EventHeap::new(), k);
+        assert_eq!(heap.len() as u64, k);
+        let calendar = run_with(&s, CalendarQueue::new(), k);
+        let first = heap.iter().zip(&calendar).position(|(x, y)| x != y);
+        assert!(
+            first.is_none(),
+            "{boundary:?} φ = {phi}: calendar differs at collision {first:?}"
+        );
+        assert!(
+            run_with(&s, EarliestEventQueue::new(), k) == heap,
+            "{boundary:?} φ = {phi}: earliest-event queue differs"
+        );
+    }
+}

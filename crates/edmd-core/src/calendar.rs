@@ -11,7 +11,7 @@
 
 use crate::event::Event;
 use crate::model::{Model, Outcome};
-use crate::scheduler::{earliest, Scheduler};
+use crate::scheduler::{earliest, earliest_after, Scheduler};
 
 const NONE: u32 = u32::MAX;
 
@@ -349,8 +349,12 @@ impl<M: Model> Scheduler<M> for CalendarQueue {
     #[inline]
     fn update(&mut self, model: &M, outcome: Outcome) {
         match outcome {
-            Outcome::One(i) | Outcome::Regrouped(i) => {
+            Outcome::One(i) => {
                 let e = earliest(model, i);
+                self.set(i, e);
+            }
+            Outcome::Regrouped(i) => {
+                let e = earliest_after(model, true, i);
                 self.set(i, e);
             }
             Outcome::Two(i, j) => {

@@ -39,6 +39,17 @@ pub struct Event {
 }
 
 impl Event {
+    /// "No event": later than every event, so it loses every comparison. What
+    /// [`crate::Model::earliest`] returns for a particle with nothing ahead.
+    pub const NEVER: Event = Event {
+        time: f64::INFINITY,
+        i: u32::MAX,
+        j: u32::MAX,
+        kind: EventKind::Crossing,
+        count_i: 0,
+        count_j: 0,
+    };
+
     /// A pair event; puts the smaller index first.
     #[inline]
     pub fn pair(time: f64, a: usize, count_a: u32, b: usize, count_b: u32) -> Self {

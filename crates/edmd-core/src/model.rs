@@ -57,6 +57,33 @@ pub trait Model {
     /// candidate partners (neighbours, cell mates), its boundary events, its next cell crossing.
     fn predict<F: FnMut(Event)>(&self, i: usize, sink: &mut F);
 
+    /// The earliest of the events [`Model::predict`] reports for `i` under the event order
+    /// (time, then `i`, kind, `j`), or [`Event::NEVER`]: the one entry per particle that the
+    /// calendar and earliest-event queues keep. The default asks `predict` and keeps the
+    /// minimum.
+    #[inline]
+    fn earliest(&self, i: usize) -> Event {
+        let mut best = Event::NEVER;
+        self.predict(i, &mut |e: Event| {
+            if e < best {
+                best = e;
+            }
+        });
+        best
+    }
+
+    /// The entry of particle `i` after a [`Outcome::Regrouped`] crossing, for the queues that
+    /// keep one event per particle. The default is [`Model::earliest`]. A model may answer
+    /// from less work if it returns an entry that keeps the event sequence (the discs: the best
+    /// pair with the cells that stay adjacent, remembered from the last full prediction, plus
+    /// the new cells). What such an entry may leave out is a pair whose partner has itself
+    /// predicted it since (a disc that moved in, or collided, predicted its pairs with `i`
+    /// then): every pair event is still in at least one partner's entry when it is the next.
+    #[inline]
+    fn earliest_regrouped(&self, i: usize) -> Event {
+        self.earliest(i)
+    }
+
     /// After a [`Outcome::Regrouped`] crossing: reports the events that the crossing made
     /// possible (pairs with new neighbours, the next crossing). The default predicts everything
     /// again, which is correct when the model's crossing events are validated by their own

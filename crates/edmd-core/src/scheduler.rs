@@ -165,27 +165,25 @@ struct Slot {
     p: u32,
 }
 
-/// "No event": later than every event, so it loses every comparison.
-pub(crate) const NEVER: Event = Event {
-    time: f64::INFINITY,
-    i: u32::MAX,
-    j: u32::MAX,
-    kind: EventKind::Crossing,
-    count_i: 0,
-    count_j: 0,
-};
+/// "No event" ([`Event::NEVER`]).
+pub(crate) const NEVER: Event = Event::NEVER;
 
 /// The earliest event of particle `p` (or [`NEVER`]): the one entry per particle that the
-/// earliest-event schedulers keep.
+/// earliest-event schedulers keep ([`Model::earliest`]).
 #[inline]
 pub(crate) fn earliest<M: Model>(model: &M, p: usize) -> Event {
-    let mut best = NEVER;
-    model.predict(p, &mut |e: Event| {
-        if e < best {
-            best = e;
-        }
-    });
-    best
+    model.earliest(p)
+}
+
+/// The entry of particle `p` after `outcome` changed it: [`Model::earliest_regrouped`] after a
+/// cell crossing, [`Model::earliest`] otherwise.
+#[inline]
+pub(crate) fn earliest_after<M: Model>(model: &M, outcome_regrouped: bool, p: usize) -> Event {
+    if outcome_regrouped {
+        model.earliest_regrouped(p)
+    } else {
+        model.earliest(p)
+    }
 }
 
 const ARITY: usize = 4;
@@ -307,7 +305,11 @@ impl<M: Model> Scheduler<M> for EarliestEventQueue {
     #[inline]
     fn update(&mut self, model: &M, outcome: Outcome) {
         match outcome {
-            Outcome::One(i) | Outcome::Regrouped(i) => self.refresh(model, i),
+            Outcome::One(i) => self.refresh(model, i),
+            Outcome::Regrouped(i) => {
+                let e = earliest_after(model, true, i);
+                self.set(i, e);
+            }
             Outcome::Two(i, j) => {
                 self.refresh(model, i);
                 self.refresh(model, j);
