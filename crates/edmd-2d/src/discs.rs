@@ -418,13 +418,8 @@ impl<R: CollisionRule> Discs<R> {
         e
     }
 
-    /// Reports the pairs of disc `i` (in cell `ci`) with every disc in the cells `xs` × `ys`.
-    ///
-    /// This is the hot loop of every prediction (about 7 candidates at φ = 0.6), so the work
-    /// that depends only on the cell — its image shift, disc `i`'s own state — is done once per
-    /// cell, not once per candidate as [`Discs::cell_pair`] does. The arithmetic of each pair is
-    /// exactly `cell_pair`'s (same operand order, same shift bits), so the times are the same
-    /// bits and the schedulers still agree with the all-pairs scan.
+    /// Reports the pairs of disc `i` (in cell `ci`) with every disc in the cells `xs` × `ys`
+    /// ([`Discs::for_each_contact`]; boxes in [`AxisMode::Images`] try every image).
     #[inline]
     fn pairs_in<F: FnMut(Event)>(
         &self,
@@ -453,6 +448,30 @@ impl<R: CollisionRule> Discs<R> {
             }
             return;
         }
+        let discs = &self.discs;
+        self.for_each_contact(i, ci, xs, ys, &mut |t, lo, hi| {
+            sink(Event::pair(t, lo, discs[lo].count, hi, discs[hi].count));
+        });
+    }
+
+    /// Calls `f(time, lo, hi)` for every pair of disc `i` (in cell `ci`) with the discs of the
+    /// cells `xs` × `ys` that will touch (boxes in [`AxisMode::Images`] never come here).
+    ///
+    /// This is the hot loop of every prediction (about 7 candidates at φ = 0.6), so the work
+    /// that depends only on the cell — its image shift, disc `i`'s own state — is done once per
+    /// cell, not once per candidate as [`Discs::cell_pair`] does. The arithmetic of each pair is
+    /// exactly `cell_pair`'s (same operand order, same shift bits), so the times are the same
+    /// bits and the schedulers still agree with the all-pairs scan.
+    #[inline]
+    fn for_each_contact<F: FnMut(f64, usize, usize)>(
+        &self,
+        i: usize,
+        ci: [u32; 2],
+        xs: &[u32],
+        ys: &[u32],
+        f: &mut F,
+    ) {
+        let axes = &self.grid.axes;
         // Shift to add when `i` is the lower index (`shift(c_i, c_j)`) and when it is the
         // higher (`shift(c_j, c_i)`), each computed as `cell_pair` would.
         let shift = |a: usize, cj: u32| -> (f64, f64) {
@@ -484,7 +503,7 @@ impl<R: CollisionRule> Discs<R> {
                         let u = hi.v - lo.v;
                         if let Some(dt) = contact_time(d, u, sigma) {
                             let (a, b) = if i < ju { (i, ju) } else { (ju, i) };
-                            sink(Event::pair(t0 + dt, a, lo.count, b, hi.count));
+                            f(t0 + dt, a, b);
                         }
                     }
                     j = self.links[ju].next;
@@ -494,55 +513,17 @@ impl<R: CollisionRule> Discs<R> {
     }
 
     /// The earliest pair of disc `i` (in cell `ci`) with the discs of the cells `xs` × `ys`, as
-    /// `(time, lo, hi)` or `(∞, NONE, NONE)`: [`Discs::pairs_in`]'s arithmetic, bit for bit,
-    /// keeping only the minimum. Boxes in [`AxisMode::Images`] never come here.
+    /// `(time, lo, hi)` or `(∞, NONE, NONE)` ([`Discs::for_each_contact`], keeping only the
+    /// minimum).
     #[inline]
     fn pair_minimum(&self, i: usize, ci: [u32; 2], xs: &[u32], ys: &[u32]) -> (f64, u32, u32) {
-        let axes = &self.grid.axes;
-        let shift = |a: usize, cj: u32| -> (f64, f64) {
-            let ax = &axes[a];
-            if ax.mode == AxisMode::Cells {
-                (ax.shift(ci[a], cj), ax.shift(cj, ci[a]))
-            } else {
-                (0.0, 0.0)
-            }
-        };
-        let me = self.discs[i];
-        let sigma = self.sigma;
-        let iu = i as u32;
         let mut best = (f64::INFINITY, NONE, NONE);
-        for &cy in ys {
-            let (sy_lo, sy_hi) = shift(1, cy);
-            for &cx in xs {
-                let (sx_lo, sx_hi) = shift(0, cx);
-                let mut j = self.grid.head[self.grid.join([cx, cy]) as usize];
-                while j != NONE {
-                    let ju = j as usize;
-                    let other = &self.discs[ju];
-                    if ju != i {
-                        let (lo, hi, s) = if i < ju {
-                            (&me, other, Vec2::new(sx_lo, sy_lo))
-                        } else {
-                            (other, &me, Vec2::new(sx_hi, sy_hi))
-                        };
-                        let t0 = lo.t.max(hi.t);
-                        let d = (hi.position_at(t0) - lo.position_at(t0)) + s;
-                        let u = hi.v - lo.v;
-                        if let Some(dt) = contact_time(d, u, sigma) {
-                            let key = if i < ju {
-                                (t0 + dt, iu, j)
-                            } else {
-                                (t0 + dt, j, iu)
-                            };
-                            if key < best {
-                                best = key;
-                            }
-                        }
-                    }
-                    j = self.links[ju].next;
-                }
+        self.for_each_contact(i, ci, xs, ys, &mut |t, lo, hi| {
+            let key = (t, lo as u32, hi as u32);
+            if key < best {
+                best = key;
             }
-        }
+        });
         best
     }
 
