@@ -541,6 +541,12 @@ fn thermo_log_has_one_row_per_interval_and_pressure_on_closed_boxes() {
     // The mean of the interval pressures is the run's pressure (equal intervals).
     let p = rows.iter().map(|r| r[3]).sum::<f64>() / rows.len() as f64;
     assert!((p - s["pressure"].as_f64().unwrap()).abs() < 1e-9 * p);
+    // The event loop's time on outputs is reported, and is part of the run's wall time.
+    let (out, wall) = (
+        s["output_seconds"].as_f64().unwrap(),
+        s["wall_seconds"].as_f64().unwrap(),
+    );
+    assert!(out > 0.0 && out <= wall, "output {out} s of {wall} s");
     std::fs::remove_dir_all(&d).unwrap();
 }
 
