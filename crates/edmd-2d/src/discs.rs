@@ -557,21 +557,76 @@ impl<R: CollisionRule> Discs<R> {
     }
 
     /// Disc `i`'s boundary events (walls and wraps ahead, its next cell crossing) folded into
-    /// `best`.
+    /// `best`: the minimum of [`Discs::wall_event`], [`Discs::wrap_event`] and
+    /// [`Discs::cell_crossing_event`] with the same bits, found as one `(time, kind, code)`
+    /// before a single [`Event`] is built (three `Option<Event>`s and their comparisons were
+    /// 7 % of the instructions at φ = 0.3, where every collision brings 1.3 crossings).
     #[inline]
     fn boundary_minimum(&self, i: usize, c: [u32; 2], best: &mut Event) {
+        let d = &self.discs[i];
         let outer = self.outer_axes(i, c);
-        for e in [
-            self.wall_event(i, outer),
-            self.wrap_event(i, outer),
-            self.cell_crossing_event(i, c),
-        ]
-        .into_iter()
-        .flatten()
-        {
-            if e < *best {
-                *best = e;
+        let mut b = (f64::INFINITY, EventKind::Crossing, u32::MAX);
+        for a in 0..2 {
+            let v = d.v[a];
+            if !(v > 0.0 || v < 0.0) {
+                continue;
             }
+            let up = v > 0.0;
+            let x = d.r[a];
+            let side = 2 * a as u32 + u32::from(up);
+            if outer[a] {
+                let (dt, kind, code) = match self.domain.boundary[a] {
+                    Boundary::Walls => {
+                        let (lo, hi) = self.range[a];
+                        let to = if up { hi } else { lo };
+                        ((to - x) / v, EventKind::Wall, side)
+                    }
+                    Boundary::Periodic => {
+                        let dt = if up {
+                            (self.domain.size[a] - x) / v
+                        } else {
+                            -x / v
+                        };
+                        (dt, EventKind::Crossing, WRAP + side)
+                    }
+                };
+                let key = (d.t + dt.max(0.0), kind, code);
+                if key < b {
+                    b = key;
+                }
+            }
+            let ax = &self.grid.axes[a];
+            if ax.n >= 2 {
+                let face = if up && c[a] + 1 < ax.n {
+                    Some(f64::from(c[a] + 1) * ax.side)
+                } else if !up && c[a] > 0 {
+                    Some(f64::from(c[a]) * ax.side)
+                } else {
+                    None
+                };
+                if let Some(face_at) = face {
+                    let key = (
+                        d.t + ((face_at - x) / v).max(0.0),
+                        EventKind::Crossing,
+                        side,
+                    );
+                    if key < b {
+                        b = key;
+                    }
+                }
+            }
+        }
+        let (t, kind, code) = b;
+        if code == u32::MAX {
+            return;
+        }
+        let e = if kind == EventKind::Wall {
+            Event::wall(t, i, d.count, code)
+        } else {
+            self.crossing(t, i, code)
+        };
+        if e < *best {
+            *best = e;
         }
     }
 
