@@ -568,7 +568,8 @@ impl<R: CollisionRule> Discs<R> {
         let mut b = (f64::INFINITY, EventKind::Crossing, u32::MAX);
         for a in 0..2 {
             let v = d.v[a];
-            if !(v > 0.0 || v < 0.0) {
+            // Neither up nor down (0, or NaN, which the input checks keep out): nothing ahead.
+            if v == 0.0 || v.is_nan() {
                 continue;
             }
             let up = v > 0.0;
