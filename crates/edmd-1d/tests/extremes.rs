@@ -2,31 +2,14 @@
 //! across many orders of magnitude, long runs, huge absolute times and inelastic collapse. Each
 //! test is documented in `docs/numerics.md`: what happens and why.
 
-use edmd_1d::{Chain, End, Ends, Scene};
+mod common;
+
+use common::{constant, OPEN, WALLS, WALL_OPEN};
+use edmd_1d::{Chain, Scene};
 use edmd_core::{
-    AllPairs, CollisionRule, Constant, Elastic, EventHeap, EventRecord, Limits, Model, Restitution,
+    AllPairs, CollisionRule, Elastic, EventHeap, EventRecord, Limits, Model, Restitution,
     Scheduler, Simulation, Status, Stop, Tally, TcModel,
 };
-
-const OPEN: Ends = Ends::Line {
-    left: End::Open,
-    right: End::Open,
-};
-const WALL_OPEN: Ends = Ends::Line {
-    left: End::Wall,
-    right: End::Open,
-};
-const WALLS: Ends = Ends::Line {
-    left: End::Wall,
-    right: End::Wall,
-};
-
-fn constant(e: f64, ew: f64) -> Constant {
-    Constant {
-        pair: Restitution::new("e", e).expect("e in [0, 1]"),
-        wall: Restitution::new("e_w", ew).expect("e_w in [0, 1]"),
-    }
-}
 
 fn sorted(mut v: Vec<f64>) -> Vec<f64> {
     v.sort_by(f64::total_cmp);

@@ -1,27 +1,14 @@
 //! Physics of the 1D engine against exact results.
 #![allow(clippy::unwrap_used)] // tests fail loudly by design
 
-use edmd_1d::{Chain, End, Ends, Scene};
+mod common;
+
+use common::{constant, OPEN, WALLS};
+use edmd_1d::{Chain, Scene};
 use edmd_core::{
     AllPairs, CalendarQueue, Constant, EarliestEventQueue, Elastic, EventHeap, EventRecord, Model,
-    Restitution, Scheduler, Simulation, Stop,
+    Scheduler, Simulation, Stop,
 };
-
-const OPEN: Ends = Ends::Line {
-    left: End::Open,
-    right: End::Open,
-};
-const WALLS: Ends = Ends::Line {
-    left: End::Wall,
-    right: End::Wall,
-};
-
-fn constant(e: f64, ew: f64) -> Constant {
-    Constant {
-        pair: Restitution::new("e", e).unwrap(),
-        wall: Restitution::new("e_w", ew).unwrap(),
-    }
-}
 
 #[test]
 fn two_beads_meet_at_the_hand_derived_time_with_restitution_half() {
