@@ -7,22 +7,11 @@
 
 mod common;
 
-use edmd_2d::generate::{box_for_area_fraction, lattice_positions, Placement};
 use edmd_2d::{Boundary, Discs, Domain, System, Vec2};
 use edmd_core::{
     CollisionRule, Constant, Elastic, EventHeap, EventKind, Limits, Model, Restitution, Scheduler,
     Simulation, SpeedThreshold, Status, Stop, TcModel,
 };
-
-fn pair_system(domain: Domain, r: [[f64; 2]; 2], v: [[f64; 2]; 2]) -> System {
-    System {
-        domain,
-        radius: 1.0,
-        mass: 1.0,
-        positions: r.iter().map(|p| Vec2::new(p[0], p[1])).collect(),
-        velocities: v.iter().map(|p| Vec2::new(p[0], p[1])).collect(),
-    }
-}
 
 fn momentum<R: CollisionRule>(m: &Discs<R>) -> Vec2 {
     m.discs()
@@ -80,19 +69,7 @@ fn all_pairs_apart<R: CollisionRule>(m: &Discs<R>, t: f64, limit: f64) {
 #[test]
 fn hexagonal_start_at_area_fraction_0_89_runs_1e5_collisions_without_overlap_or_stalling() {
     let (n, phi) = (400, 0.89);
-    let boundary = [Boundary::Periodic; 2];
-    let size = box_for_area_fraction(boundary, 1.0, n, phi, Placement::Hexagonal).unwrap();
-    let domain = Domain::new(size, boundary);
-    let positions = lattice_positions(&domain, 1.0, n, Placement::Hexagonal).unwrap();
-    let mut rng = edmd_core::init::rng(89);
-    let velocities = edmd_core::init::maxwell_boltzmann(&mut rng, n, 1.0, 1.0, true);
-    let s = System {
-        domain,
-        radius: 1.0,
-        mass: 1.0,
-        positions,
-        velocities,
-    };
+    let s = edmd_2d::generate::hexagonal_fluid(n, phi, 1.0, 1.0, 89).unwrap();
     let model = Discs::new(&s, Elastic).unwrap();
     assert!((model.area_fraction() - phi).abs() < 1e-12);
     let e0 = model.kinetic_energy();
@@ -117,10 +94,10 @@ fn hexagonal_start_at_area_fraction_0_89_runs_1e5_collisions_without_overlap_or_
 /// Disc 0 at rest at (10, 10), disc 1 at (14, 10 + p) moving at (−1, 0): impact parameter p.
 fn grazing(p_offset: f64) -> (System, f64) {
     let y = 12.0 + p_offset;
-    let s = pair_system(
+    let s = common::discs_at(
         Domain::walls(30.0, 30.0),
-        [[10.0, 10.0], [14.0, y]],
-        [[0.0, 0.0], [-1.0, 0.0]],
+        &[[10.0, 10.0], [14.0, y]],
+        &[[0.0, 0.0], [-1.0, 0.0]],
     );
     // The impact parameter as represented (y − 10 is exact by Sterbenz's lemma).
     (s, y - 10.0)
@@ -194,10 +171,10 @@ fn grazing_miss_1e_minus_12_outside_the_diameter_gives_no_pair_collision() {
 
 #[test]
 fn discs_at_exact_contact_approaching_obliquely_collide_at_t_0_with_exact_velocities() {
-    let s = pair_system(
+    let s = common::discs_at(
         Domain::walls(30.0, 30.0),
-        [[5.0, 5.0], [7.0, 5.0]],
-        [[0.0, 0.0], [-1.0, 0.5]],
+        &[[5.0, 5.0], [7.0, 5.0]],
+        &[[0.0, 0.0], [-1.0, 0.5]],
     );
     let mut sim = Simulation::new(Discs::new(&s, Elastic).unwrap(), EventHeap::new(), (), 0.0);
     let e = sim.step(f64::INFINITY).unwrap();
@@ -219,7 +196,7 @@ fn discs_at_exact_contact_receding_or_sliding_tangentially_never_collide() {
         [[0.0, -1.0], [0.0, 1.0]], // sliding in opposite directions
     ] {
         // Periodic, so the discs move for ever without walls.
-        let s = pair_system(Domain::periodic(40.0, 40.0), [[5.0, 5.0], [7.0, 5.0]], v);
+        let s = common::discs_at(Domain::periodic(40.0, 40.0), &[[5.0, 5.0], [7.0, 5.0]], &v);
         let m = Discs::new(&s, Elastic).unwrap();
         // The only pair events predicted are the meetings of periodic images across the box.
         let mut first = f64::INFINITY;

@@ -2,22 +2,15 @@
 
 #![allow(clippy::unwrap_used)] // tests fail loudly by design
 
+mod common;
+
 use approx::assert_abs_diff_eq;
+use common::discs_at;
 use edmd_2d::{Discs, Domain, System, Vec2};
 use edmd_core::{
     AllPairs, Constant, Elastic, Event, EventHeap, EventKind, EventRecord, Model, Restitution,
     Simulation, Stop,
 };
-
-fn system(domain: Domain, r: &[[f64; 2]], v: &[[f64; 2]]) -> System {
-    System {
-        domain,
-        radius: 1.0,
-        mass: 1.0,
-        positions: r.iter().map(|p| Vec2::new(p[0], p[1])).collect(),
-        velocities: v.iter().map(|p| Vec2::new(p[0], p[1])).collect(),
-    }
-}
 
 fn first_event(s: &System) -> (Event, Discs<Elastic>) {
     let mut sim = Simulation::new(Discs::new(s, Elastic).unwrap(), EventHeap::new(), (), 0.0);
@@ -31,7 +24,7 @@ fn first_event(s: &System) -> (Event, Discs<Elastic>) {
 
 #[test]
 fn head_on_pair_meets_when_the_gap_closes_and_exchanges_velocities() {
-    let s = system(
+    let s = discs_at(
         Domain::walls(20.0, 10.0),
         &[[5.0, 5.0], [9.0, 5.0]],
         &[[1.0, 0.0], [-1.0, 0.0]],
@@ -46,7 +39,7 @@ fn head_on_pair_meets_when_the_gap_closes_and_exchanges_velocities() {
 fn glancing_pair_with_impact_parameter_one_radius_kicks_along_the_line_of_centres() {
     // j moves left with impact parameter 1 (σ = 2): contact at dx = √3, t = 4 − √3, normal
     // n = (√3/2, 1/2); i gets −(u·n) n ... = (−3/4, −√3/4), j keeps the rest.
-    let s = system(
+    let s = discs_at(
         Domain::walls(30.0, 30.0),
         &[[10.0, 10.0], [14.0, 11.0]],
         &[[0.0, 0.0], [-1.0, 0.0]],
@@ -63,7 +56,7 @@ fn glancing_pair_with_impact_parameter_one_radius_kicks_along_the_line_of_centre
 
 #[test]
 fn grazing_miss_just_outside_a_diameter_gives_no_pair_event() {
-    let s = system(
+    let s = discs_at(
         Domain::walls(30.0, 30.0),
         &[[10.0, 10.0], [14.0, 12.000_000_1]],
         &[[0.0, 0.0], [-1.0, 0.0]],
@@ -77,7 +70,7 @@ fn grazing_miss_just_outside_a_diameter_gives_no_pair_event() {
 #[test]
 fn just_touching_pair_meets_tangentially_and_exchanges_no_momentum() {
     // Impact parameter exactly σ: b² = a c, the double root t = c / (−b) = 16 / 4.
-    let s = system(
+    let s = discs_at(
         Domain::walls(30.0, 30.0),
         &[[10.0, 10.0], [14.0, 12.0]],
         &[[0.0, 0.0], [-1.0, 0.0]],
@@ -90,7 +83,7 @@ fn just_touching_pair_meets_tangentially_and_exchanges_no_momentum() {
 
 #[test]
 fn pair_at_exact_contact_that_recedes_produces_no_event() {
-    let s = system(
+    let s = discs_at(
         Domain::walls(30.0, 30.0),
         &[[5.0, 5.0], [7.0, 5.0]],
         &[[-1.0, 0.0], [1.0, 0.0]],
@@ -106,7 +99,7 @@ fn pair_at_exact_contact_that_recedes_produces_no_event() {
 
 #[test]
 fn pair_overlapped_by_round_off_and_approaching_collides_at_once() {
-    let s = system(
+    let s = discs_at(
         Domain::walls(30.0, 30.0),
         &[[5.0, 5.0], [7.0 - 1e-12, 5.0]],
         &[[1.0, 0.0], [-1.0, 0.0]],
@@ -118,7 +111,7 @@ fn pair_overlapped_by_round_off_and_approaching_collides_at_once() {
 
 #[test]
 fn wall_collision_reverses_the_normal_velocity_times_the_wall_restitution() {
-    let s = system(Domain::walls(10.0, 10.0), &[[5.0, 5.0]], &[[-2.0, 1.0]]);
+    let s = discs_at(Domain::walls(10.0, 10.0), &[[5.0, 5.0]], &[[-2.0, 1.0]]);
     let (e, m) = first_event(&s);
     assert_eq!((e.kind, e.j, e.time), (EventKind::Wall, 0, 2.0));
     assert_eq!(m.discs()[0].v, Vec2::new(2.0, 1.0));
@@ -135,7 +128,7 @@ fn wall_collision_reverses_the_normal_velocity_times_the_wall_restitution() {
 
 #[test]
 fn disc_heading_into_a_corner_hits_both_walls_at_the_same_time_lower_wall_number_first() {
-    let s = system(Domain::walls(10.0, 10.0), &[[5.0, 5.0]], &[[1.0, 1.0]]);
+    let s = discs_at(Domain::walls(10.0, 10.0), &[[5.0, 5.0]], &[[1.0, 1.0]]);
     let mut rec = Simulation::new(
         Discs::new(&s, Elastic).unwrap(),
         EventHeap::new(),
@@ -152,7 +145,7 @@ fn disc_heading_into_a_corner_hits_both_walls_at_the_same_time_lower_wall_number
 
 #[test]
 fn periodic_wrap_moves_the_centre_to_the_opposite_edge_at_the_exact_time() {
-    let s = system(Domain::periodic(10.0, 10.0), &[[9.0, 5.0]], &[[0.5, 0.25]]);
+    let s = discs_at(Domain::periodic(10.0, 10.0), &[[9.0, 5.0]], &[[0.5, 0.25]]);
     let mut sim = Simulation::new(Discs::new(&s, Elastic).unwrap(), EventHeap::new(), (), 0.0);
     let mut wraps = Vec::new();
     while let Some(e) = sim.step(4.5) {
@@ -171,7 +164,7 @@ fn periodic_wrap_moves_the_centre_to_the_opposite_edge_at_the_exact_time() {
 #[test]
 fn pair_across_the_periodic_edge_collides_through_the_image() {
     // Image distance 3, gap 1, closing at 2: contact at t = 0.5 before either wraps.
-    let s = system(
+    let s = discs_at(
         Domain::periodic(10.0, 10.0),
         &[[1.5, 5.0], [8.5, 5.0]],
         &[[-1.0, 0.0], [1.0, 0.0]],
@@ -195,7 +188,7 @@ fn pair_across_the_periodic_edge_collides_through_the_image() {
 
 #[test]
 fn cell_crossing_keeps_the_counter_and_a_second_crossing_event_of_the_same_face_is_stale() {
-    let s = system(Domain::walls(40.0, 40.0), &[[3.0, 3.0]], &[[1.0, 0.0]]);
+    let s = discs_at(Domain::walls(40.0, 40.0), &[[3.0, 3.0]], &[[1.0, 0.0]]);
     let mut sim = Simulation::new(Discs::new(&s, Elastic).unwrap(), EventHeap::new(), (), 0.0);
     let e = sim.step(f64::INFINITY).unwrap();
     assert_eq!(e.kind, EventKind::Crossing);

@@ -3,7 +3,7 @@
 #![allow(clippy::unwrap_used)] // tests fail loudly by design
 
 use edmd_2d::generate::{box_for_area_fraction, lattice_positions, random_positions, Placement};
-use edmd_2d::{Boundary, Domain, System};
+use edmd_2d::{Boundary, Domain, System, Vec2};
 
 /// `n` discs of radius 1 at random (dilute) or on a hexagonal lattice (dense) at area fraction
 /// `phi`, Maxwell–Boltzmann velocities at T = 1, all from `seed`.
@@ -27,5 +27,16 @@ pub fn system(boundary: [Boundary; 2], n: usize, phi: f64, seed: u64) -> System 
         mass: 1.0,
         positions,
         velocities,
+    }
+}
+
+/// Discs of radius 1 and mass 1 at the positions `r` with velocities `v`.
+pub fn discs_at(domain: Domain, r: &[[f64; 2]], v: &[[f64; 2]]) -> System {
+    System {
+        domain,
+        radius: 1.0,
+        mass: 1.0,
+        positions: r.iter().map(|p| Vec2::new(p[0], p[1])).collect(),
+        velocities: v.iter().map(|p| Vec2::new(p[0], p[1])).collect(),
     }
 }
