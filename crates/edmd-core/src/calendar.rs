@@ -11,7 +11,7 @@
 
 use crate::event::Event;
 use crate::model::{Model, Outcome};
-use crate::scheduler::{earliest, earliest_after, Scheduler};
+use crate::scheduler::{earliest, Scheduler};
 
 const NONE: u32 = u32::MAX;
 
@@ -354,7 +354,7 @@ impl<M: Model> Scheduler<M> for CalendarQueue {
                 self.set(i, e);
             }
             Outcome::Regrouped(i) => {
-                let e = earliest_after(model, true, i);
+                let e = model.earliest_regrouped(i);
                 self.set(i, e);
             }
             Outcome::Two(i, j) => {

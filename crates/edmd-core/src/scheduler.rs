@@ -175,17 +175,6 @@ pub(crate) fn earliest<M: Model>(model: &M, p: usize) -> Event {
     model.earliest(p)
 }
 
-/// The entry of particle `p` after `outcome` changed it: [`Model::earliest_regrouped`] after a
-/// cell crossing, [`Model::earliest`] otherwise.
-#[inline]
-pub(crate) fn earliest_after<M: Model>(model: &M, outcome_regrouped: bool, p: usize) -> Event {
-    if outcome_regrouped {
-        model.earliest_regrouped(p)
-    } else {
-        model.earliest(p)
-    }
-}
-
 const ARITY: usize = 4;
 
 impl EarliestEventQueue {
@@ -307,7 +296,7 @@ impl<M: Model> Scheduler<M> for EarliestEventQueue {
         match outcome {
             Outcome::One(i) => self.refresh(model, i),
             Outcome::Regrouped(i) => {
-                let e = earliest_after(model, true, i);
+                let e = model.earliest_regrouped(i);
                 self.set(i, e);
             }
             Outcome::Two(i, j) => {
