@@ -177,10 +177,14 @@ impl CalendarQueue {
         let k = self.nodes[p as usize].heap_pos as usize;
         let last = self.current.pop().unwrap_or(NONE);
         if k < self.current.len() {
+            // The last entry fills the hole: it goes up if it beats the hole's parent, else
+            // down (the usual case: the hole is the root, the event just carried out).
             self.heap_place(k, last);
-            self.sift_up(k);
-            let k = self.nodes[last as usize].heap_pos as usize;
-            self.sift_down(k);
+            if k > 0 && self.less(last, self.current[(k - 1) / 2]) {
+                self.sift_up(k);
+            } else {
+                self.sift_down(k);
+            }
         }
     }
 
