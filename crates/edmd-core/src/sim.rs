@@ -106,7 +106,8 @@ impl Counts {
 
 /// Watches the event rate, in two ways.
 ///
-/// - Over consecutive windows of `window` = max(8N, 1024) events it compares the time each window
+/// - Over consecutive windows of `window` = max(8N, 1024) events (collisions and periodic wraps;
+///   cell crossings are not shown to it) it compares the time each window
 ///   spanned: a window 10¹² times shorter than the one before means collision intervals are
 ///   shrinking geometrically — inelastic collapse — and the run would otherwise never get past
 ///   that instant. Windows that span no resolvable time (≤ 64 ulp of the clock) are counted,
@@ -211,13 +212,15 @@ impl CollapseDetector {
 
     #[inline]
     fn record(&mut self, now: f64, e: &Event) -> Option<(u64, f64)> {
-        self.recent[self.pos] = e.i;
-        self.recent[(self.pos + 1) & 63] = if e.kind == EventKind::Pair {
+        // `pos` is even and below 64: masked so, both stores need no bounds check.
+        let pos = self.pos & 62;
+        self.recent[pos] = e.i;
+        self.recent[pos | 1] = if e.kind == EventKind::Pair {
             e.j
         } else {
             u32::MAX
         };
-        self.pos = (self.pos + 2) & 63;
+        self.pos = (pos + 2) & 62;
         if e.kind != EventKind::Crossing && !self.streaks.is_empty() {
             let a = self.particle(now, e.i as usize);
             let b = if e.kind == EventKind::Pair {
@@ -377,6 +380,12 @@ impl<M: Model, S: Scheduler<M>, O: Observer> Simulation<M, S, O> {
     /// Returns it, or `None` if there is none that early.
     #[inline]
     pub fn step(&mut self, horizon: f64) -> Option<Event> {
+        self.execute_next(horizon).map(|(ev, _)| ev)
+    }
+
+    /// [`Simulation::step`], also telling what the event changed.
+    #[inline]
+    fn execute_next(&mut self, horizon: f64) -> Option<(Event, Outcome)> {
         let ev = self.scheduler.next(&self.model, horizon)?;
         debug_assert!(
             ev.time >= self.now,
@@ -405,7 +414,7 @@ impl<M: Model, S: Scheduler<M>, O: Observer> Simulation<M, S, O> {
         if self.since_rebase >= self.rebase_every {
             self.rebase();
         }
-        Some(ev)
+        Some((ev, outcome))
     }
 
     /// Moves the time origin to `now`.
@@ -450,14 +459,16 @@ impl<M: Model, S: Scheduler<M>, O: Observer> Simulation<M, S, O> {
                 Stop::Time(t) => (t - self.origin.0) - self.origin.1,
                 _ => f64::INFINITY,
             };
-            let Some(ev) = self.step(horizon) else {
+            let Some((ev, outcome)) = self.execute_next(horizon) else {
                 if let Stop::Time(_) = stop {
                     let t = (self.time_target(stop) - self.origin.0) - self.origin.1;
                     self.idle_until(t);
                 }
                 return Status::Completed;
             };
-            if self.limits.detect_collapse {
+            // Cell crossings change no trajectory and cannot pile up at one instant (the next
+            // face is a cell away), so the detector watches collisions and wraps only.
+            if self.limits.detect_collapse && !matches!(outcome, Outcome::Regrouped(_)) {
                 if let Some((window, span)) = self.detector.record(self.now, &ev) {
                     return Status::Collapse(CollapseInfo {
                         time: self.time(),
