@@ -558,73 +558,64 @@ impl<R: CollisionRule> Discs<R> {
 
     /// Disc `i`'s boundary events (walls and wraps ahead, its next cell crossing) folded into
     /// `best`: the minimum of [`Discs::wall_event`], [`Discs::wrap_event`] and
-    /// [`Discs::cell_crossing_event`] with the same bits, found as one `(time, kind, code)`
-    /// before a single [`Event`] is built (three `Option<Event>`s and their comparisons were
-    /// 7 % of the instructions at φ = 0.3, where every collision brings 1.3 crossings).
+    /// [`Discs::cell_crossing_event`] with the same bits.
+    ///
+    /// Along each axis the disc moves on there is exactly one candidate: the next inner face of
+    /// its cell, or — in the outermost cell it is moving towards, or when the axis has one cell
+    /// — the wall or the periodic edge ([`Discs::outer_axes`]). So each axis costs one
+    /// division, and the candidates are compared as `(time, rank)` with the rank ordered as the
+    /// event order orders one disc's events (kind, then code); one [`Event`] is built at the
+    /// end, and only if it can win. (Three `Option<Event>`s and their comparisons were 7 % of
+    /// the instructions at φ = 0.3, where every collision brings 1.3 crossings; the tuple
+    /// comparisons of the version after that another 4 %.)
     #[inline]
     fn boundary_minimum(&self, i: usize, c: [u32; 2], best: &mut Event) {
+        const KIND: u32 = 16;
+        const WALL: u32 = EventKind::Wall as u32 * KIND;
+        const CROSSING: u32 = EventKind::Crossing as u32 * KIND;
         let d = &self.discs[i];
-        let outer = self.outer_axes(i, c);
-        let mut b = (f64::INFINITY, EventKind::Crossing, u32::MAX);
-        for a in 0..2 {
+        let (mut bt, mut brank) = (f64::INFINITY, u32::MAX);
+        for a in [0, 1] {
+            let ca = c[a];
             let v = d.v[a];
+            let up = v > 0.0;
             // Neither up nor down (0, or NaN, which the input checks keep out): nothing ahead.
-            if v == 0.0 || v.is_nan() {
+            if !(up || v < 0.0) {
                 continue;
             }
-            let up = v > 0.0;
             let x = d.r[a];
             let side = 2 * a as u32 + u32::from(up);
-            if outer[a] {
-                let (dt, kind, code) = match self.domain.boundary[a] {
+            let ax = &self.grid.axes[a];
+            let inner = if up { ca + 1 < ax.n } else { ca > 0 };
+            let (gap, rank) = if inner {
+                let face_at = f64::from(ca + u32::from(up)) * ax.side;
+                (face_at - x, CROSSING + side)
+            } else {
+                match self.domain.boundary[a] {
                     Boundary::Walls => {
                         let (lo, hi) = self.range[a];
-                        let to = if up { hi } else { lo };
-                        ((to - x) / v, EventKind::Wall, side)
+                        ((if up { hi } else { lo }) - x, WALL + side)
                     }
                     Boundary::Periodic => {
-                        let dt = if up {
-                            (self.domain.size[a] - x) / v
-                        } else {
-                            -x / v
-                        };
-                        (dt, EventKind::Crossing, WRAP + side)
-                    }
-                };
-                let key = (d.t + dt.max(0.0), kind, code);
-                if key < b {
-                    b = key;
-                }
-            }
-            let ax = &self.grid.axes[a];
-            if ax.n >= 2 {
-                let face = if up && c[a] + 1 < ax.n {
-                    Some(f64::from(c[a] + 1) * ax.side)
-                } else if !up && c[a] > 0 {
-                    Some(f64::from(c[a]) * ax.side)
-                } else {
-                    None
-                };
-                if let Some(face_at) = face {
-                    let key = (
-                        d.t + ((face_at - x) / v).max(0.0),
-                        EventKind::Crossing,
-                        side,
-                    );
-                    if key < b {
-                        b = key;
+                        let gap = if up { self.domain.size[a] - x } else { -x };
+                        (gap, CROSSING + WRAP + side)
                     }
                 }
+            };
+            let t = d.t + (gap / v).max(0.0);
+            if t < bt || (t == bt && rank < brank) {
+                bt = t;
+                brank = rank;
             }
         }
-        let (t, kind, code) = b;
-        if code == u32::MAX {
+        if brank == u32::MAX || bt > best.time {
             return;
         }
-        let e = if kind == EventKind::Wall {
-            Event::wall(t, i, d.count, code)
+        let code = brank % KIND;
+        let e = if brank / KIND == EventKind::Wall as u32 {
+            Event::wall(bt, i, d.count, code)
         } else {
-            self.crossing(t, i, code)
+            self.crossing(bt, i, code)
         };
         if e < *best {
             *best = e;
