@@ -520,7 +520,9 @@ impl<R: CollisionRule> Discs<R> {
         let mut best = (f64::INFINITY, NONE, NONE);
         self.for_each_contact(i, ci, xs, ys, &mut |t, lo, hi| {
             let key = (t, lo as u32, hi as u32);
-            if key < best {
+            // The tuple order written out: times are never NaN, and a float tuple compare
+            // goes through `partial_cmp` for every candidate.
+            if t < best.0 || (t == best.0 && (key.1, key.2) < (best.1, best.2)) {
                 best = key;
             }
         });
