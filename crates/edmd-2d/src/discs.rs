@@ -484,6 +484,11 @@ impl<R: CollisionRule> Discs<R> {
         };
         let me = self.discs[i];
         let sigma = self.sigma;
+        // Each row's heads lie together; asking for all rows first lets their misses overlap
+        // in a large box (the walk would wait for one row's lists before reading the next).
+        for &cy in ys {
+            edmd_core::hint::prefetch(&self.grid.head, self.grid.join([xs[0], cy]) as usize);
+        }
         for &cy in ys {
             let (sy_lo, sy_hi) = shift(1, cy);
             for &cx in xs {

@@ -83,6 +83,7 @@ pub mod alloc;
 pub mod calendar;
 pub mod error;
 pub mod event;
+pub mod hint;
 pub mod init;
 pub mod io;
 pub mod kinematics;
