@@ -316,14 +316,13 @@ impl<R: CollisionRule> Discs<R> {
         Some(Event::pair(t, lo, a.count, hi, b.count))
     }
 
-    /// The earliest wall contact of disc `i` on the axes in `axes` (ties: the lower wall
-    /// number).
-    #[inline]
-    fn wall_event(&self, i: usize, axes: [bool; 2]) -> Option<Event> {
+    /// The earliest wall contact of disc `i` (ties: the lower wall number), for the all-pairs
+    /// scan: written on its own, as the reference that [`Discs::boundary_minimum`] matches.
+    fn wall_event(&self, i: usize) -> Option<Event> {
         let d = &self.discs[i];
         let mut best: Option<(f64, u32)> = None;
-        for (a, &on) in axes.iter().enumerate() {
-            if !on || self.domain.boundary[a] != Boundary::Walls {
+        for a in 0..2 {
+            if self.domain.boundary[a] != Boundary::Walls {
                 continue;
             }
             let (v, x) = (d.v[a], d.r[a]);
@@ -343,14 +342,13 @@ impl<R: CollisionRule> Discs<R> {
         best.map(|(t, w)| Event::wall(t, i, d.count, w))
     }
 
-    /// The earliest periodic wrap of disc `i` on the axes in `axes`: its centre reaching 0 or
-    /// L exactly.
-    #[inline]
-    fn wrap_event(&self, i: usize, axes: [bool; 2]) -> Option<Event> {
+    /// The earliest periodic wrap of disc `i`, its centre reaching 0 or L exactly, for the
+    /// all-pairs scan (the reference, as [`Discs::wall_event`]).
+    fn wrap_event(&self, i: usize) -> Option<Event> {
         let d = &self.discs[i];
         let mut best: Option<(f64, u32)> = None;
-        for (a, &on) in axes.iter().enumerate() {
-            if !on || self.domain.boundary[a] != Boundary::Periodic {
+        for a in 0..2 {
+            if self.domain.boundary[a] != Boundary::Periodic {
                 continue;
             }
             let (v, x) = (d.v[a], d.r[a]);
@@ -367,47 +365,6 @@ impl<R: CollisionRule> Discs<R> {
             }
         }
         best.map(|(t, code)| self.crossing(t, i, code))
-    }
-
-    /// The next crossing of an inner cell face by disc `i`, which is in cell `c` (passed in:
-    /// splitting the cell index costs two integer divisions, done once per prediction).
-    #[inline]
-    fn cell_crossing_event(&self, i: usize, c: [u32; 2]) -> Option<Event> {
-        let d = &self.discs[i];
-        let mut best: Option<(f64, u32)> = None;
-        for (a, ax) in self.grid.axes.iter().enumerate() {
-            if ax.n < 2 {
-                continue;
-            }
-            let v = d.v[a];
-            let (face_at, code) = if v > 0.0 && c[a] + 1 < ax.n {
-                (f64::from(c[a] + 1) * ax.side, 2 * a as u32 + 1)
-            } else if v < 0.0 && c[a] > 0 {
-                (f64::from(c[a]) * ax.side, 2 * a as u32)
-            } else {
-                continue;
-            };
-            let t = d.t + ((face_at - d.r[a]) / v).max(0.0);
-            if best.is_none_or(|(b, _)| t < b) {
-                best = Some((t, code));
-            }
-        }
-        best.map(|(t, code)| self.crossing(t, i, code))
-    }
-
-    /// The axes on which disc `i` (in cell `c`) is in the outermost cell it is moving towards. Only there can
-    /// it reach a wall or the periodic edge before its next cell crossing (a cell is wider than
-    /// a diameter, so the last inner face lies before L − R), so the queue is given boundary
-    /// events only for these axes; entering such a cell adds them (`predict_regrouped`). This
-    /// keeps about one event per prediction out of the queue in a large box. The all-pairs
-    /// scan reports every boundary event; the times are the same bits either way.
-    #[inline]
-    fn outer_axes(&self, i: usize, c: [u32; 2]) -> [bool; 2] {
-        let v = self.discs[i].v;
-        [0, 1].map(|a| {
-            let ax = &self.grid.axes[a];
-            ax.n == 1 || (v[a] > 0.0 && c[a] == ax.n - 1) || (v[a] < 0.0 && c[a] == 0)
-        })
     }
 
     /// A crossing event stamped with the disc's counter and crossing serial.
@@ -563,17 +520,20 @@ impl<R: CollisionRule> Discs<R> {
         })
     }
 
-    /// Disc `i`'s boundary events (walls and wraps ahead, its next cell crossing) folded into
-    /// `best`: the minimum of [`Discs::wall_event`], [`Discs::wrap_event`] and
-    /// [`Discs::cell_crossing_event`] with the same bits.
+    /// Disc `i`'s next boundary event (a wall or wrap ahead, or its next cell crossing) folded
+    /// into `best`.
     ///
     /// Along each axis the disc moves on there is exactly one candidate: the next inner face of
     /// its cell, or — in the outermost cell it is moving towards, or when the axis has one cell
-    /// — the wall or the periodic edge ([`Discs::outer_axes`]). So each axis costs one
-    /// division, and the candidates are compared as `(time, rank)` with the rank ordered as the
-    /// event order orders one disc's events (kind, then code); one [`Event`] is built at the
-    /// end, and only if it can win. (Three `Option<Event>`s and their comparisons were 7 % of
-    /// the instructions at φ = 0.3, where every collision brings 1.3 crossings; the tuple
+    /// — the wall or the periodic edge. Only from the outermost cell can a disc reach a wall or
+    /// the edge before its next crossing (a cell is wider than a diameter, so the last inner
+    /// face lies before L − R), and every crossing predicts this again, so a disc has one
+    /// boundary event pending at a time. Each axis costs one division; the candidates are
+    /// compared as `(time, rank)` with the rank ordered as the event order orders one disc's
+    /// events (kind, then code), and one [`Event`] is built at the end, only if it can win.
+    /// The times are the bits of the all-pairs scan's [`Discs::wall_event`] and
+    /// [`Discs::wrap_event`]. (Three `Option<Event>`s and their comparisons were 7 % of the
+    /// instructions at φ = 0.3, where every collision brings 1.3 crossings; the tuple
     /// comparisons of the version after that another 4 %.)
     #[inline]
     fn boundary_minimum(&self, i: usize, c: [u32; 2], best: &mut Event) {
@@ -626,6 +586,17 @@ impl<R: CollisionRule> Discs<R> {
         };
         if e < *best {
             *best = e;
+        }
+    }
+
+    /// Reports disc `i`'s next boundary event ([`Discs::boundary_minimum`]), if it has one in
+    /// finite time.
+    #[inline]
+    fn boundary<F: FnMut(Event)>(&self, i: usize, c: [u32; 2], sink: &mut F) {
+        let mut e = Event::NEVER;
+        self.boundary_minimum(i, c, &mut e);
+        if e.time < f64::INFINITY {
+            sink(e);
         }
     }
 
@@ -756,16 +727,7 @@ impl<R: CollisionRule> Model for Discs<R> {
         let (xs, nx) = self.grid.axes[0].neighbours(c[0]);
         let (ys, ny) = self.grid.axes[1].neighbours(c[1]);
         self.pairs_in(i, c, &xs[..nx], &ys[..ny], sink);
-        let outer = self.outer_axes(i, c);
-        if let Some(e) = self.wall_event(i, outer) {
-            sink(e);
-        }
-        if let Some(e) = self.wrap_event(i, outer) {
-            sink(e);
-        }
-        if let Some(e) = self.cell_crossing_event(i, c) {
-            sink(e);
-        }
+        self.boundary(i, c, sink);
     }
 
     /// The minimum of [`Model::predict`]'s events, remembering the best pair ([`Reserve`]).
@@ -851,28 +813,16 @@ impl<R: CollisionRule> Model for Discs<R> {
                 self.pairs_in(i, c, &others[..no], &line, sink);
             }
         }
-        let outer = self.outer_axes(i, c);
-        if outer[a] {
-            // Just entered the outermost cell: the wall or the edge ahead is now reachable.
-            if let Some(e) = self.wall_event(i, outer) {
-                sink(e);
-            }
-            if let Some(e) = self.wrap_event(i, outer) {
-                sink(e);
-            }
-        }
-        if let Some(e) = self.cell_crossing_event(i, c) {
-            sink(e);
-        }
+        self.boundary(i, c, sink);
     }
 
     fn predict_all<F: FnMut(Event)>(&self, sink: &mut F) {
         let n = self.discs.len();
         for i in 0..n {
-            if let Some(e) = self.wall_event(i, [true; 2]) {
+            if let Some(e) = self.wall_event(i) {
                 sink(e);
             }
-            if let Some(e) = self.wrap_event(i, [true; 2]) {
+            if let Some(e) = self.wrap_event(i) {
                 sink(e);
             }
             for j in i + 1..n {
