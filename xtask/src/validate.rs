@@ -56,6 +56,28 @@ impl Row {
     }
 }
 
+/// Events that differ between two recorded sequences: position by position, plus the
+/// difference in length.
+pub fn differing<T: PartialEq>(a: &[T], b: &[T]) -> usize {
+    a.iter().zip(b).filter(|(x, y)| x != y).count() + a.len().abs_diff(b.len())
+}
+
+/// The row of a scheduler-identity case: `mismatches` events of `total` compared differ.
+pub fn identity_row(case: &str, mismatches: usize, total: u64, seconds: f64) -> Row {
+    Row {
+        case: case.into(),
+        observable: "differing events (time bits, i, j)".into(),
+        reference: 0.0,
+        source: "same predictions, same total order".into(),
+        measured: mismatches as f64,
+        stat_error: 0.0,
+        tolerance: 0.0,
+        tolerance_basis: "bit-identical".into(),
+        collisions: total,
+        seconds,
+    }
+}
+
 /// Rows and figures collected by the cases.
 #[derive(Default)]
 pub struct Report {

@@ -1,6 +1,6 @@
 //! One-dimensional validation cases.
 
-use super::{timed, Report, Row};
+use super::{differing, identity_row, timed, Report, Row};
 use crate::plot::{Plot, Series, Style};
 use edmd_1d::Scene;
 use edmd_core::stats::mean_and_error;
@@ -185,25 +185,16 @@ pub fn schedulers(quick: bool, report: &mut Report) -> Result<(), String> {
             let mut b = Simulation::new(p.chain(rule), AllPairs, EventRecord::default(), 0.0);
             a.run(Stop::Collisions(k));
             b.run(Stop::Collisions(k));
-            let ea = &a.observer.events;
-            let eb = &b.observer.events;
-            mismatches +=
-                ea.iter().zip(eb).filter(|(x, y)| x != y).count() + ea.len().abs_diff(eb.len());
-            total += 2 * ea.len() as u64;
+            mismatches += differing(&a.observer.events, &b.observer.events);
+            total += 2 * a.observer.events.len() as u64;
         }
     });
-    report.rows.push(Row {
-        case: "1D heap vs all-pairs scan, 3 scenes".into(),
-        observable: "differing events (time bits, i, j)".into(),
-        reference: 0.0,
-        source: "same predictions, same total order".into(),
-        measured: mismatches as f64,
-        stat_error: 0.0,
-        tolerance: 0.0,
-        tolerance_basis: "bit-identical".into(),
-        collisions: total,
-        seconds: secs,
-    });
+    report.rows.push(identity_row(
+        "1D heap vs all-pairs scan, 3 scenes",
+        mismatches,
+        total,
+        secs,
+    ));
     Ok(())
 }
 

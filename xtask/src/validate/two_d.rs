@@ -2,7 +2,7 @@
 //! relation, the speed distribution, Haff's law, the virial bookkeeping identity, scheduler
 //! identity and the Fig. 1 scene.
 
-use super::{timed, Report, Row};
+use super::{differing, identity_row, timed, Report, Row};
 use crate::plot::{Plot, Series, Style};
 use edmd_2d::{Discs, Prepared, Scene, Vec2};
 use edmd_core::stats::mean_and_error;
@@ -538,24 +538,17 @@ pub fn schedulers(quick: bool, report: &mut Report) -> Result<(), String> {
                 continue;
             };
             for other in [&b, &c] {
-                mismatches += a.iter().zip(other.iter()).filter(|(x, y)| x != y).count()
-                    + a.len().abs_diff(other.len());
+                mismatches += differing(&a, other);
             }
             total += 3 * a.len() as u64;
         }
     });
-    report.rows.push(Row {
-        case: "2D cell list (queue, heap) vs all-pairs, walls + periodic".into(),
-        observable: "differing events (time bits, i, j)".into(),
-        reference: 0.0,
-        source: "same predictions, same total order".into(),
-        measured: mismatches as f64,
-        stat_error: 0.0,
-        tolerance: 0.0,
-        tolerance_basis: "bit-identical".into(),
-        collisions: total,
-        seconds: secs,
-    });
+    report.rows.push(identity_row(
+        "2D cell list (queue, heap) vs all-pairs, walls + periodic",
+        mismatches,
+        total,
+        secs,
+    ));
     Ok(())
 }
 
