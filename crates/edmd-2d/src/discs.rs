@@ -451,9 +451,9 @@ impl<R: CollisionRule> Discs<R> {
             for &cx in xs {
                 let (sx_lo, sx_hi) = shift(0, cx);
                 let mut j = self.grid.head[self.grid.join([cx, cy]) as usize];
-                while j != NONE {
+                // NONE (u32::MAX) is past the end: the bounds check ends the list.
+                while let Some(other) = self.discs.get(j as usize) {
                     let ju = j as usize;
-                    let other = &self.discs[ju];
                     if ju != i {
                         let (lo, hi, s) = if i < ju {
                             (&me, other, Vec2::new(sx_lo, sy_lo))
