@@ -93,8 +93,9 @@ fn jobs(quick: bool) -> Vec<Job> {
     v
 }
 
-/// Runs per figure (the fastest is kept) for N ≤ 10⁵ in the full run.
-const REPEATS: usize = 3;
+/// Runs per figure (the fastest is kept) for N ≤ 10⁵ in the full run: on a shared machine the
+/// fastest of several is the best estimate of the uncontended cost.
+const REPEATS: usize = 5;
 
 /// `cargo xtask bench [--quick]`.
 pub fn run(quick: bool) -> Result<bool, String> {
