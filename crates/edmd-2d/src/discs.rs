@@ -790,7 +790,8 @@ impl<R: CollisionRule> Model for Discs<R> {
             } else {
                 self.pair_minimum(i, c, &others[..no], &line)
             };
-            if new < pair {
+            // Times are never NaN: the tuple order written out, as in `pair_minimum`.
+            if new.0 < pair.0 || (new.0 == pair.0 && (new.1, new.2) < (pair.1, pair.2)) {
                 pair = new;
             }
         }

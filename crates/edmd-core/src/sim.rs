@@ -443,17 +443,21 @@ impl<M: Model, S: Scheduler<M>, O: Observer> Simulation<M, S, O> {
     /// Runs until `stop` or a safety limit. The model's particles keep their own clocks; use
     /// [`Simulation::synchronise`] to bring them all to the final time.
     pub fn run(&mut self, stop: Stop) -> Status {
-        let start_collisions = self.counts.collisions();
+        let start = self.counts.collisions();
         let cap = self.limits.max_collisions;
+        // The collision count at which the run ends, and whether that is its stop condition
+        // (a collision stop within the cap) or the cap: one compare an event.
+        let (end, completes) = match stop {
+            Stop::Collisions(k) if k <= cap => (start.saturating_add(k), true),
+            _ => (start.saturating_add(cap), false),
+        };
         loop {
-            let done = self.counts.collisions() - start_collisions;
-            if let Stop::Collisions(k) = stop {
-                if done >= k {
-                    return Status::Completed;
-                }
-            }
-            if done >= cap {
-                return Status::CollisionCap;
+            if self.counts.collisions() >= end {
+                return if completes {
+                    Status::Completed
+                } else {
+                    Status::CollisionCap
+                };
             }
             let horizon = match stop {
                 Stop::Time(t) => (t - self.origin.0) - self.origin.1,
