@@ -446,13 +446,16 @@ impl<R: CollisionRule> Discs<R> {
         for &cy in ys {
             edmd_core::hint::prefetch(&self.grid.head, self.grid.join([xs[0], cy]) as usize);
         }
-        let mut sx = [(0.0, 0.0); 3];
-        for (s, &cx) in sx.iter_mut().zip(xs) {
-            *s = shift(0, cx);
+        // The columns with their shifts, computed once (not once per row).
+        let mut cols = [(0, 0.0, 0.0); 3];
+        for (col, &cx) in cols.iter_mut().zip(xs) {
+            let (lo, hi) = shift(0, cx);
+            *col = (cx, lo, hi);
         }
+        let cols = &cols[..xs.len()];
         for &cy in ys {
             let (sy_lo, sy_hi) = shift(1, cy);
-            for (&cx, &(sx_lo, sx_hi)) in xs.iter().zip(&sx) {
+            for &(cx, sx_lo, sx_hi) in cols {
                 let mut j = self.grid.head[self.grid.join([cx, cy]) as usize];
                 // NONE (u32::MAX) is past the end: the bounds check ends the list.
                 while let Some(other) = self.discs.get(j as usize) {
