@@ -429,14 +429,14 @@ impl<R: CollisionRule> Discs<R> {
         f: &mut F,
     ) {
         let axes = &self.grid.axes;
-        // Shift to add when `i` is the lower index (`shift(c_i, c_j)`) and when it is the
-        // higher (`shift(c_j, c_i)`), each computed as `cell_pair` would.
-        let shift = |a: usize, cj: u32| -> (f64, f64) {
+        // The image shift to add to `x_j − x_i`: `cell_pair`'s `shift(c_lo, c_hi)` when `i` is
+        // the lower index, and its negation when `i` is the higher (the shift is antisymmetric).
+        let shift = |a: usize, cj: u32| -> f64 {
             let ax = &axes[a];
             if ax.mode == AxisMode::Cells {
-                (ax.shift(ci[a], cj), ax.shift(cj, ci[a]))
+                ax.shift(ci[a], cj)
             } else {
-                (0.0, 0.0)
+                0.0
             }
         };
         let me = self.discs[i];
@@ -447,31 +447,30 @@ impl<R: CollisionRule> Discs<R> {
             edmd_core::hint::prefetch(&self.grid.head, self.grid.join([xs[0], cy]) as usize);
         }
         // The columns with their shifts, computed once (not once per row).
-        let mut cols = [(0, 0.0, 0.0); 3];
+        let mut cols = [(0, 0.0); 3];
         for (col, &cx) in cols.iter_mut().zip(xs) {
-            let (lo, hi) = shift(0, cx);
-            *col = (cx, lo, hi);
+            *col = (cx, shift(0, cx));
         }
         let cols = &cols[..xs.len()];
         for &cy in ys {
-            let (sy_lo, sy_hi) = shift(1, cy);
-            for &(cx, sx_lo, sx_hi) in cols {
+            let sy = shift(1, cy);
+            for &(cx, sx) in cols {
                 let mut j = self.grid.head[self.grid.join([cx, cy]) as usize];
                 // NONE (u32::MAX) is past the end: the bounds check ends the list.
                 while let Some(other) = self.discs.get(j as usize) {
                     let ju = j as usize;
                     if ju != i {
-                        let (lo, hi, s) = if i < ju {
-                            (&me, other, Vec2::new(sx_lo, sy_lo))
-                        } else {
-                            (other, &me, Vec2::new(sx_hi, sy_hi))
-                        };
-                        let t0 = lo.t.max(hi.t);
-                        let d = (hi.position_at(t0) - lo.position_at(t0)) + s;
-                        let u = hi.v - lo.v;
+                        // Seen from `i`, whichever index is lower: when `i` is the higher, the
+                        // separation and relative velocity of `cell_pair` (from lo to hi) are
+                        // these negated, exactly (IEEE rounding is symmetric), and
+                        // `contact_time` uses them only through products of two of them, so
+                        // the time has the same bits (a zero's sign never reaches it: a zero
+                        // `b` means no contact). No branch on the order per candidate.
+                        let t0 = me.t.max(other.t);
+                        let d = (other.position_at(t0) - me.position_at(t0)) + Vec2::new(sx, sy);
+                        let u = other.v - me.v;
                         if let Some(dt) = contact_time(d, u, sigma) {
-                            let (a, b) = if i < ju { (i, ju) } else { (ju, i) };
-                            f(t0 + dt, a, b);
+                            f(t0 + dt, i.min(ju), i.max(ju));
                         }
                     }
                     j = self.links[ju].next;
