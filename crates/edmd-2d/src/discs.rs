@@ -142,7 +142,7 @@ impl<R: CollisionRule> Discs<R> {
         // instructions per collision, 2σ 23 % more at φ = 0.3 — the extra candidates cost more
         // than the crossings they save (docs/performance.md).
         let mut grid = Grid::new(&domain, sigma, 4 * n + 16);
-        let discs: Vec<Disc> = positions
+        let mut discs: Vec<Disc> = positions
             .iter()
             .zip(&system.velocities)
             .zip(clocks)
@@ -156,7 +156,6 @@ impl<R: CollisionRule> Discs<R> {
             Link {
                 cell: 0,
                 prev: NONE,
-                next: NONE,
                 serial: 0,
                 face: 0,
             };
@@ -166,7 +165,7 @@ impl<R: CollisionRule> Discs<R> {
         for i in (0..n).rev() {
             let r = discs[i].position_at(now);
             let c = grid.join([grid.axes[0].cell_of(r.x), grid.axes[1].cell_of(r.y)]);
-            grid.insert(&mut links, i as u32, c);
+            grid.insert(&mut links, &mut discs, i as u32, c);
         }
         let range = [0, 1].map(|a| domain.centre_range(a, radius));
         Self {
@@ -399,7 +398,7 @@ impl<R: CollisionRule> Discs<R> {
                                 sink(e);
                             }
                         }
-                        j = self.links[ju].next;
+                        j = self.discs[ju].link;
                     }
                 }
             }
@@ -473,7 +472,7 @@ impl<R: CollisionRule> Discs<R> {
                             f(t0 + dt, i.min(ju), i.max(ju));
                         }
                     }
-                    j = self.links[ju].next;
+                    j = other.link;
                 }
             }
         }
@@ -610,8 +609,9 @@ impl<R: CollisionRule> Discs<R> {
     fn relink(&mut self, i: usize, c: [u32; 2]) {
         let cell = self.grid.join(c);
         if cell != self.links[i].cell {
-            self.grid.remove(&mut self.links, i as u32);
-            self.grid.insert(&mut self.links, i as u32, cell);
+            self.grid.remove(&mut self.links, &mut self.discs, i as u32);
+            self.grid
+                .insert(&mut self.links, &mut self.discs, i as u32, cell);
         }
     }
 

@@ -3,6 +3,7 @@
 //! 3 × 3 cells around its own and moving a disc between cells is O(1).
 
 use crate::geometry::{Boundary, Domain};
+use edmd_core::particle::Particle;
 
 /// "No disc": the end of a list.
 pub(crate) const NONE: u32 = u32::MAX;
@@ -142,10 +143,9 @@ impl Axis {
 pub(crate) struct Link {
     /// Cell index `cy · nx + cx`.
     pub cell: u32,
-    /// Previous disc in the cell's list.
+    /// Previous disc in the cell's list (the next is the disc's own [`Particle::link`]: the
+    /// walk over a cell reads only disc records).
     pub prev: u32,
-    /// Next disc in the cell's list.
-    pub next: u32,
     /// Number of cell crossings so far: validates crossing events.
     pub serial: u32,
     /// The face crossed last (crossing code, see `discs`): tells which cells became adjacent.
@@ -210,11 +210,11 @@ impl Grid {
 
     /// Puts disc `i` at the front of `cell`'s list.
     #[inline]
-    pub fn insert(&mut self, links: &mut [Link], i: u32, cell: u32) {
+    pub fn insert<V>(&mut self, links: &mut [Link], discs: &mut [Particle<V>], i: u32, cell: u32) {
         let h = self.head[cell as usize];
         links[i as usize].cell = cell;
         links[i as usize].prev = NONE;
-        links[i as usize].next = h;
+        discs[i as usize].link = h;
         if h != NONE {
             links[h as usize].prev = i;
         }
@@ -223,14 +223,13 @@ impl Grid {
 
     /// Takes disc `i` out of its cell's list.
     #[inline]
-    pub fn remove(&mut self, links: &mut [Link], i: u32) {
-        let Link {
-            cell, prev, next, ..
-        } = links[i as usize];
+    pub fn remove<V>(&mut self, links: &mut [Link], discs: &mut [Particle<V>], i: u32) {
+        let Link { cell, prev, .. } = links[i as usize];
+        let next = discs[i as usize].link;
         if prev == NONE {
             self.head[cell as usize] = next;
         } else {
-            links[prev as usize].next = next;
+            discs[prev as usize].link = next;
         }
         if next != NONE {
             links[next as usize].prev = prev;

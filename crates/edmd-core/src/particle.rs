@@ -4,7 +4,9 @@ use crate::vector::Vector;
 
 /// A particle in free flight. Its position `r` is where it was at its own clock `t`; it is only
 /// advanced when an event touches it, so an event costs O(1) however many particles there are.
-#[derive(Debug, Clone, Copy, PartialEq)]
+///
+/// Equality compares the state (`r`, `v`, `t`, `count`), not the model's [`Particle::link`].
+#[derive(Debug, Clone, Copy)]
 pub struct Particle<V> {
     /// Position at time `t`.
     pub r: V,
@@ -14,6 +16,17 @@ pub struct Particle<V> {
     pub t: f64,
     /// Changes every time the trajectory changes; events remember it to recognise staleness.
     pub count: u32,
+    /// A word the model may use for an intrusive list of particles, `u32::MAX` when unused: the
+    /// 2D cell list keeps the next disc of the same cell here. It sits where `count` would
+    /// otherwise leave padding, so a model walking its list reads one record per particle
+    /// (one cache line, one bounds check) instead of a record and a separate link.
+    pub link: u32,
+}
+
+impl<V: PartialEq> PartialEq for Particle<V> {
+    fn eq(&self, other: &Self) -> bool {
+        self.r == other.r && self.v == other.v && self.t == other.t && self.count == other.count
+    }
 }
 
 impl<V: Vector> Particle<V> {
@@ -24,6 +37,7 @@ impl<V: Vector> Particle<V> {
             v,
             t: 0.0,
             count: 0,
+            link: u32::MAX,
         }
     }
 
