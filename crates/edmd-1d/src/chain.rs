@@ -1,6 +1,6 @@
 //! The model: beads on a line.
 
-use edmd_core::kinematics::{closing_time, line_collision};
+use edmd_core::kinematics::{closing_time, later, line_collision};
 use edmd_core::runner::Engine;
 use edmd_core::{
     CollisionRule, Event, Model, Observer, Outcome, PairCollision, Particle, Tally, WallCollision,
@@ -145,7 +145,7 @@ impl<R: CollisionRule> Chain<R> {
         let (ahead, shift) = self.ahead(behind)?;
         let a = &self.beads[behind];
         let b = &self.beads[ahead];
-        let t0 = a.t.max(b.t);
+        let t0 = later(a.t, b.t);
         let gap = (b.position_at(t0) + shift) - a.position_at(t0) - 2.0 * self.radius;
         let dt = closing_time(gap, a.v - b.v)?;
         Some(Event::pair(t0 + dt, behind, a.count, ahead, b.count))

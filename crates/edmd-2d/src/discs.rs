@@ -16,7 +16,7 @@
 use crate::geometry::{Boundary, Domain, Vec2, WALL_NAMES};
 use crate::grid::{AxisMode, Grid, Link, NONE};
 use crate::system::System;
-use edmd_core::kinematics::{contact_time, normal_kick};
+use edmd_core::kinematics::{contact_time, later, normal_kick};
 use edmd_core::runner::Engine;
 use edmd_core::{
     CollisionRule, Event, EventKind, Model, Observer, Outcome, PairCollision, Particle, Result,
@@ -255,7 +255,7 @@ impl<R: CollisionRule> Discs<R> {
     #[inline]
     fn pair_time(&self, lo: usize, hi: usize, xs: &[f64], ys: &[f64]) -> Option<f64> {
         let (a, b) = (&self.discs[lo], &self.discs[hi]);
-        let t0 = a.t.max(b.t);
+        let t0 = later(a.t, b.t);
         let d0 = b.position_at(t0) - a.position_at(t0);
         let u = b.v - a.v;
         let mut best: Option<f64> = None;
@@ -465,7 +465,7 @@ impl<R: CollisionRule> Discs<R> {
                         // `contact_time` uses them only through products of two of them, so
                         // the time has the same bits (a zero's sign never reaches it: a zero
                         // `b` means no contact). No branch on the order per candidate.
-                        let t0 = me.t.max(other.t);
+                        let t0 = later(me.t, other.t);
                         let d = (other.position_at(t0) - me.position_at(t0)) + Vec2::new(sx, sy);
                         let u = other.v - me.v;
                         if let Some(dt) = contact_time(d, u, sigma) {

@@ -3,6 +3,25 @@
 
 use crate::vector::Vector;
 
+/// The later of two particle clocks, the time a pair prediction starts from.
+///
+/// Clocks are never NaN, so this is one compare where `f64::max` also pays for NaN handling
+/// (a blend of four more instructions per candidate pair in the prediction loops). Every
+/// prediction of a pair, in the hot loops and in the all-pairs reference, starts from this
+/// value, so they agree to the bit.
+///
+/// ```
+/// assert_eq!(edmd_core::kinematics::later(1.0, 2.5), 2.5);
+/// ```
+#[inline]
+pub fn later(a: f64, b: f64) -> f64 {
+    if b > a {
+        b
+    } else {
+        a
+    }
+}
+
 /// Time after which two spheres with centre separation `d` (from i to j) and relative velocity `u`
 /// (`v_j - v_i`) touch, `|d + u t| = sigma`, or `None` if they never do.
 ///
