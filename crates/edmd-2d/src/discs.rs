@@ -333,7 +333,7 @@ impl<R: CollisionRule> Discs<R> {
             } else {
                 continue;
             };
-            let t = d.t + dt.max(0.0);
+            let t = d.t + later(dt, 0.0);
             if best.is_none_or(|(b, _)| t < b) {
                 best = Some((t, wall));
             }
@@ -358,7 +358,7 @@ impl<R: CollisionRule> Discs<R> {
             } else {
                 continue;
             };
-            let t = d.t + dt.max(0.0);
+            let t = d.t + later(dt, 0.0);
             if best.is_none_or(|(b, _)| t < b) {
                 best = Some((t, WRAP + face));
             }
@@ -573,7 +573,7 @@ impl<R: CollisionRule> Discs<R> {
                     }
                 }
             };
-            let t = d.t + (gap / v).max(0.0);
+            let t = d.t + later(gap / v, 0.0);
             if t < bt || (t == bt && rank < brank) {
                 bt = t;
                 brank = rank;

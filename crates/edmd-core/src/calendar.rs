@@ -71,12 +71,15 @@ impl CalendarQueue {
     #[inline]
     fn index_of(&self, t: f64) -> u64 {
         let x = (t - self.base) * self.inv_width;
+        // Converted through i64 (one instruction and a saturation check on x86-64; a u64
+        // conversion is a branchy sequence): indices from 2⁶² up are all "very far", which
+        // keeps the order, as every such entry waits in the overflow list anyway.
         if x <= 0.0 {
             0
-        } else if x >= 1.8e19 {
+        } else if x >= 4.6e18 {
             u64::MAX / 2
         } else {
-            x as u64
+            x as i64 as u64
         }
     }
 
