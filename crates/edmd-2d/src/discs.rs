@@ -14,7 +14,7 @@
 //!   centre in [0, L], which is what lets the all-pairs scan try only the images −L, 0, +L.
 
 use crate::geometry::{Boundary, Domain, Vec2, WALL_NAMES};
-use crate::grid::{AxisMode, Grid, Link, NONE};
+use crate::grid::{AxisMode, Grid, Link, Near, NONE};
 use crate::system::System;
 use edmd_core::kinematics::{contact_time, later, normal_kick};
 use edmd_core::runner::Engine;
@@ -374,22 +374,15 @@ impl<R: CollisionRule> Discs<R> {
         e
     }
 
-    /// Reports the pairs of disc `i` (in cell `ci`) with every disc in the cells `xs` × `ys`
+    /// Reports the pairs of disc `i` with every disc in the cells `xs` × `ys` (each with its shift, [`Near`])
     /// ([`Discs::for_each_contact`]; boxes in [`AxisMode::Images`] try every image).
     #[inline]
-    fn pairs_in<F: FnMut(Event)>(
-        &self,
-        i: usize,
-        ci: [u32; 2],
-        xs: &[u32],
-        ys: &[u32],
-        sink: &mut F,
-    ) {
+    fn pairs_in<F: FnMut(Event)>(&self, i: usize, xs: &[Near], ys: &[Near], sink: &mut F) {
         let axes = &self.grid.axes;
         if axes[0].mode == AxisMode::Images || axes[1].mode == AxisMode::Images {
             // A box under three diameters wide: every image is tried, the slow general path.
-            for &cy in ys {
-                for &cx in xs {
+            for &(cy, _) in ys {
+                for &(cx, _) in xs {
                     let mut j = self.grid.head[self.grid.join([cx, cy]) as usize];
                     while j != NONE {
                         let ju = j as usize;
@@ -405,55 +398,37 @@ impl<R: CollisionRule> Discs<R> {
             return;
         }
         let discs = &self.discs;
-        self.for_each_contact(i, ci, xs, ys, &mut |t, lo, hi| {
+        self.for_each_contact(i, xs, ys, &mut |t, lo, hi| {
             sink(Event::pair(t, lo, discs[lo].count, hi, discs[hi].count));
         });
     }
 
-    /// Calls `f(time, lo, hi)` for every pair of disc `i` (in cell `ci`) with the discs of the
+    /// Calls `f(time, lo, hi)` for every pair of disc `i` with the discs of the
     /// cells `xs` × `ys` that will touch (boxes in [`AxisMode::Images`] never come here).
     ///
     /// This is the hot loop of every prediction (about 7 candidates at φ = 0.6), so the work
-    /// that depends only on the cell — its image shift, disc `i`'s own state — is done once per
-    /// cell, not once per candidate as [`Discs::cell_pair`] does. The arithmetic of each pair is
-    /// exactly `cell_pair`'s (same operand order, same shift bits), so the times are the same
-    /// bits and the schedulers still agree with the all-pairs scan.
+    /// that depends only on the cell — its image shift, worked out with the cell by
+    /// [`Axis::neighbours`](crate::grid::Axis::neighbours) — is done once per prediction, not
+    /// once per candidate as [`Discs::cell_pair`] does. Each pair's arithmetic is `cell_pair`'s
+    /// or its exact negation (see the loop), so the times are the same bits and the schedulers
+    /// still agree with the all-pairs scan.
     #[inline]
     fn for_each_contact<F: FnMut(f64, usize, usize)>(
         &self,
         i: usize,
-        ci: [u32; 2],
-        xs: &[u32],
-        ys: &[u32],
+        xs: &[Near],
+        ys: &[Near],
         f: &mut F,
     ) {
-        let axes = &self.grid.axes;
-        // The image shift to add to `x_j − x_i`: `cell_pair`'s `shift(c_lo, c_hi)` when `i` is
-        // the lower index, and its negation when `i` is the higher (the shift is antisymmetric).
-        let shift = |a: usize, cj: u32| -> f64 {
-            let ax = &axes[a];
-            if ax.mode == AxisMode::Cells {
-                ax.shift(ci[a], cj)
-            } else {
-                0.0
-            }
-        };
         let me = self.discs[i];
         let sigma = self.sigma;
         // Each row's heads lie together; asking for all rows first lets their misses overlap
         // in a large box (the walk would wait for one row's lists before reading the next).
-        for &cy in ys {
-            edmd_core::hint::prefetch(&self.grid.head, self.grid.join([xs[0], cy]) as usize);
+        for &(cy, _) in ys {
+            edmd_core::hint::prefetch(&self.grid.head, self.grid.join([xs[0].0, cy]) as usize);
         }
-        // The columns with their shifts, computed once (not once per row).
-        let mut cols = [(0, 0.0); 3];
-        for (col, &cx) in cols.iter_mut().zip(xs) {
-            *col = (cx, shift(0, cx));
-        }
-        let cols = &cols[..xs.len()];
-        for &cy in ys {
-            let sy = shift(1, cy);
-            for &(cx, sx) in cols {
+        for &(cy, sy) in ys {
+            for &(cx, sx) in xs {
                 let mut j = self.grid.head[self.grid.join([cx, cy]) as usize];
                 // NONE (u32::MAX) is past the end: the bounds check ends the list.
                 while let Some(other) = self.discs.get(j as usize) {
@@ -478,13 +453,13 @@ impl<R: CollisionRule> Discs<R> {
         }
     }
 
-    /// The earliest pair of disc `i` (in cell `ci`) with the discs of the cells `xs` × `ys`, as
+    /// The earliest pair of disc `i` with the discs of the cells `xs` × `ys`, as
     /// `(time, lo, hi)` or `(∞, NONE, NONE)` ([`Discs::for_each_contact`], keeping only the
     /// minimum).
     #[inline]
-    fn pair_minimum(&self, i: usize, ci: [u32; 2], xs: &[u32], ys: &[u32]) -> (f64, u32, u32) {
+    fn pair_minimum(&self, i: usize, xs: &[Near], ys: &[Near]) -> (f64, u32, u32) {
         let mut best = (f64::INFINITY, NONE, NONE);
-        self.for_each_contact(i, ci, xs, ys, &mut |t, lo, hi| {
+        self.for_each_contact(i, xs, ys, &mut |t, lo, hi| {
             let key = (t, lo as u32, hi as u32);
             // The tuple order written out: times are never NaN, and a float tuple compare
             // goes through `partial_cmp` for every candidate.
@@ -515,7 +490,7 @@ impl<R: CollisionRule> Discs<R> {
         self.reserve[i].set(r);
     }
 
-    /// The pair event `(time, lo, hi)` found by [`Discs::pair_minima`], if any.
+    /// The pair event `(time, lo, hi)` found by [`Discs::pair_minimum`], if any.
     #[inline]
     fn pair_event(&self, (t, lo, hi): (f64, u32, u32)) -> Option<Event> {
         (lo != NONE).then(|| {
@@ -731,7 +706,7 @@ impl<R: CollisionRule> Model for Discs<R> {
         let c = self.grid.split(self.links[i].cell);
         let (xs, nx) = self.grid.axes[0].neighbours(c[0]);
         let (ys, ny) = self.grid.axes[1].neighbours(c[1]);
-        self.pairs_in(i, c, &xs[..nx], &ys[..ny], sink);
+        self.pairs_in(i, &xs[..nx], &ys[..ny], sink);
         self.boundary(i, c, sink);
     }
 
@@ -750,7 +725,7 @@ impl<R: CollisionRule> Model for Discs<R> {
         let c = self.grid.split(self.links[i].cell);
         let (xs, nx) = axes[0].neighbours(c[0]);
         let (ys, ny) = axes[1].neighbours(c[1]);
-        let pair = self.pair_minimum(i, c, &xs[..nx], &ys[..ny]);
+        let pair = self.pair_minimum(i, &xs[..nx], &ys[..ny]);
         self.keep(i, pair);
         if let Some(e) = self.pair_event(pair) {
             best = e;
@@ -788,9 +763,9 @@ impl<R: CollisionRule> Model for Discs<R> {
             let (others, no) = self.grid.axes[o].neighbours(c[o]);
             let line = [b];
             let new = if a == 0 {
-                self.pair_minimum(i, c, &line, &others[..no])
+                self.pair_minimum(i, &line, &others[..no])
             } else {
-                self.pair_minimum(i, c, &others[..no], &line)
+                self.pair_minimum(i, &others[..no], &line)
             };
             // Times are never NaN: the tuple order written out, as in `pair_minimum`.
             if new.0 < pair.0 || (new.0 == pair.0 && (new.1, new.2) < (pair.1, pair.2)) {
@@ -814,9 +789,9 @@ impl<R: CollisionRule> Model for Discs<R> {
             let (others, no) = self.grid.axes[o].neighbours(c[o]);
             let line = [b];
             if a == 0 {
-                self.pairs_in(i, c, &line, &others[..no], sink);
+                self.pairs_in(i, &line, &others[..no], sink);
             } else {
-                self.pairs_in(i, c, &others[..no], &line, sink);
+                self.pairs_in(i, &others[..no], &line, sink);
             }
         }
         self.boundary(i, c, sink);

@@ -8,6 +8,10 @@ use edmd_core::particle::Particle;
 /// "No disc": the end of a list.
 pub(crate) const NONE: u32 = u32::MAX;
 
+/// A cell next to a disc's own along one axis and the image shift to add to `x_j − x_i` for
+/// a partner `j` in it (0 unless the neighbour lies across a periodic wrap).
+pub(crate) type Near = (u32, f64);
+
 /// How an axis of the cell list treats its partners.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub(crate) enum AxisMode {
@@ -63,23 +67,30 @@ impl Axis {
         }
     }
 
-    /// The cells next to (and including) cell `c` on this axis, each once.
+    /// The cells next to (and including) cell `c` on this axis, each once, each with the image
+    /// shift to add to `x_j − x_i` for a disc `j` there and a disc `i` in `c` (`shift(c, c_j)`,
+    /// worked out here once per prediction instead of once per cell in the walk).
     #[inline]
-    pub fn neighbours(&self, c: u32) -> ([u32; 3], usize) {
+    pub fn neighbours(&self, c: u32) -> ([Near; 3], usize) {
         match self.mode {
-            AxisMode::Images => ([0, 0, 0], 1),
-            AxisMode::Cells => ([self.down(c), c, self.up(c)], 3),
+            AxisMode::Images => ([(0, 0.0); 3], 1),
+            AxisMode::Cells => {
+                // With n ≥ 3 cells only the two wrapped neighbours are shifted, as `shift` says.
+                let below = if c == 0 { -self.len } else { 0.0 };
+                let above = if c + 1 == self.n { self.len } else { 0.0 };
+                ([(self.down(c), below), (c, 0.0), (self.up(c), above)], 3)
+            }
             AxisMode::Walls => {
-                let mut out = [0; 3];
+                let mut out = [(0, 0.0); 3];
                 let mut k = 0;
                 if c > 0 {
-                    out[k] = c - 1;
+                    out[k].0 = c - 1;
                     k += 1;
                 }
-                out[k] = c;
+                out[k].0 = c;
                 k += 1;
                 if c + 1 < self.n {
-                    out[k] = c + 1;
+                    out[k].0 = c + 1;
                     k += 1;
                 }
                 (out, k)
@@ -108,17 +119,20 @@ impl Axis {
     }
 
     /// After a disc moved into cell `c` going up (`+1`) or down: the cell that has just become
-    /// adjacent, if any.
+    /// adjacent, if any, with its image shift (as in [`Axis::neighbours`]).
     #[inline]
-    pub fn beyond(&self, c: u32, up: bool) -> Option<u32> {
+    pub fn beyond(&self, c: u32, up: bool) -> Option<Near> {
         match self.mode {
             AxisMode::Images => None,
-            AxisMode::Cells => Some(if up { self.up(c) } else { self.down(c) }),
+            AxisMode::Cells => {
+                let b = if up { self.up(c) } else { self.down(c) };
+                Some((b, self.shift(c, b)))
+            }
             AxisMode::Walls => {
                 if up {
-                    (c + 1 < self.n).then_some(c + 1)
+                    (c + 1 < self.n).then_some((c + 1, 0.0))
                 } else {
-                    c.checked_sub(1)
+                    c.checked_sub(1).map(|b| (b, 0.0))
                 }
             }
         }
