@@ -433,19 +433,23 @@ impl<R: CollisionRule> Discs<R> {
                 // NONE (u32::MAX) is past the end: the bounds check ends the list.
                 while let Some(other) = self.discs.get(j as usize) {
                     let ju = j as usize;
-                    if ju != i {
-                        // Seen from `i`, whichever index is lower: when `i` is the higher, the
-                        // separation and relative velocity of `cell_pair` (from lo to hi) are
-                        // these negated, exactly (IEEE rounding is symmetric), and
-                        // `contact_time` uses them only through products of two of them, so
-                        // the time has the same bits (a zero's sign never reaches it: a zero
-                        // `b` means no contact). No branch on the order per candidate.
-                        let t0 = later(me.t, other.t);
-                        let d = (other.position_at(t0) - me.position_at(t0)) + Vec2::new(sx, sy);
-                        let u = other.v - me.v;
-                        if let Some(dt) = contact_time(d, u, sigma) {
-                            f(t0 + dt, i.min(ju), i.max(ju));
-                        }
+                    // Disc `i` itself is not skipped: it meets itself in its own cell, with
+                    // shift 0, at separation and relative velocity exactly 0, which is no
+                    // approach (`b = 0`), so it is never reported. A compare per candidate
+                    // that fails once per prediction cost more (its misprediction) than the
+                    // one extra pair.
+                    //
+                    // Seen from `i`, whichever index is lower: when `i` is the higher, the
+                    // separation and relative velocity of `cell_pair` (from lo to hi) are
+                    // these negated, exactly (IEEE rounding is symmetric), and `contact_time`
+                    // uses them only through products of two of them, so the time has the
+                    // same bits (a zero's sign never reaches it: a zero `b` means no contact).
+                    // No branch on the order per candidate.
+                    let t0 = later(me.t, other.t);
+                    let d = (other.position_at(t0) - me.position_at(t0)) + Vec2::new(sx, sy);
+                    let u = other.v - me.v;
+                    if let Some(dt) = contact_time(d, u, sigma) {
+                        f(t0 + dt, i.min(ju), i.max(ju));
                     }
                     j = other.link;
                 }
