@@ -39,6 +39,9 @@ pub fn later(a: f64, b: f64) -> f64 {
 /// assert_eq!(t, Some(1.0));
 /// // Receding pair at exact contact: no event.
 /// assert_eq!(contact_time(Vector2::new(2.0, 0.0), Vector2::new(1.0, 0.0), 2.0), None);
+/// // A particle paired with itself (zero separation, zero relative velocity) never touches:
+/// // the 2D cell walk relies on this instead of skipping the predicted disc.
+/// assert_eq!(contact_time(Vector2::new(0.0, 0.0), Vector2::new(0.0, 0.0), 2.0), None);
 /// ```
 #[inline]
 pub fn contact_time<V: Vector>(d: V, u: V, sigma: f64) -> Option<f64> {
