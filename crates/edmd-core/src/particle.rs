@@ -54,3 +54,28 @@ impl<V: Vector> Particle<V> {
         self.t = t;
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn equality_compares_the_state_not_the_models_link() {
+        let mut a = Particle::new(1.5, -2.0);
+        let mut b = a;
+        b.link = 7;
+        assert_eq!(a, b);
+        a.count = 1;
+        assert_ne!(a, b);
+        b.count = 1;
+        b.t = 0.5;
+        assert_ne!(a, b);
+    }
+
+    #[test]
+    fn the_link_word_costs_no_memory() {
+        // It sits where `count` would leave padding: a 2D disc is still 48 bytes.
+        assert_eq!(std::mem::size_of::<Particle<nalgebra::Vector2<f64>>>(), 48);
+        assert_eq!(std::mem::size_of::<Particle<f64>>(), 32);
+    }
+}
