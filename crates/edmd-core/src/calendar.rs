@@ -169,11 +169,17 @@ impl CalendarQueue {
         self.heap_place(k, p);
     }
 
+    #[inline]
     fn heap_push(&mut self, p: u32) {
         self.current.push(p);
         let k = self.current.len() - 1;
-        self.heap_place(k, p);
-        self.sift_up(k);
+        // The bucket's heap is small (about one entry at the front of the queue): the first
+        // entry, or one that does not beat its parent, is placed without the sift's call.
+        if k == 0 || !self.less(p, self.current[(k - 1) / 2]) {
+            self.heap_place(k, p);
+        } else {
+            self.sift_up(k);
+        }
     }
 
     fn heap_remove(&mut self, p: u32) {
