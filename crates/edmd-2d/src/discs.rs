@@ -374,8 +374,8 @@ impl<R: CollisionRule> Discs<R> {
         e
     }
 
-    /// Reports the pairs of disc `i` with every disc in the cells `xs` × `ys` (each with its shift, [`Near`])
-    /// ([`Discs::for_each_contact`]; boxes in [`AxisMode::Images`] try every image).
+    /// Reports the pairs of disc `i` with every disc in the cells `xs` × `ys`, each with its
+    /// image shift ([`Discs::for_each_contact`]; boxes in [`AxisMode::Images`] try every image).
     #[inline]
     fn pairs_in<F: FnMut(Event)>(&self, i: usize, xs: &[Near], ys: &[Near], sink: &mut F) {
         let axes = &self.grid.axes;
@@ -403,8 +403,8 @@ impl<R: CollisionRule> Discs<R> {
         });
     }
 
-    /// Calls `f(time, lo, hi)` for every pair of disc `i` with the discs of the
-    /// cells `xs` × `ys` that will touch (boxes in [`AxisMode::Images`] never come here).
+    /// Calls `f(time, lo, hi)` for every pair of disc `i` with the discs of the cells `xs` × `ys`
+    /// that will touch (boxes in [`AxisMode::Images`] never come here).
     ///
     /// This is the hot loop of every prediction (about 7 candidates at φ = 0.6), so the work
     /// that depends only on the cell — its image shift, worked out with the cell by

@@ -284,4 +284,41 @@ mod tests {
         assert_eq!(ax.shift(ax.n - 1, 0), 10.0);
         assert_eq!(ax.shift(1, 2), 0.0);
     }
+
+    #[test]
+    fn neighbours_and_the_cell_beyond_carry_the_shift_of_their_pair() {
+        // The walk adds these shifts instead of calling `shift`: they must be its bits, for
+        // every cell of short and long periodic axes and of a walled one.
+        for (len, boundary) in [
+            (6.1, Boundary::Periodic),
+            (8.1, Boundary::Periodic),
+            (21.0, Boundary::Periodic),
+            (21.0, Boundary::Walls),
+        ] {
+            let ax = Axis::with_cells(len, boundary, (len / 2.0) as u32);
+            for c in 0..ax.n {
+                let (near, k) = ax.neighbours(c);
+                let wanted = |cj: u32| {
+                    if ax.mode == AxisMode::Cells {
+                        ax.shift(c, cj)
+                    } else {
+                        0.0
+                    }
+                };
+                for &(cj, s) in &near[..k] {
+                    assert_eq!(
+                        s.to_bits(),
+                        wanted(cj).to_bits(),
+                        "L = {len}, cell {c} → {cj}"
+                    );
+                }
+                for up in [false, true] {
+                    if let Some((cj, s)) = ax.beyond(c, up) {
+                        assert_eq!(s.to_bits(), wanted(cj).to_bits(), "L = {len}, beyond {c}");
+                        assert!(near[..k].iter().any(|&(n, _)| n == cj));
+                    }
+                }
+            }
+        }
+    }
 }
