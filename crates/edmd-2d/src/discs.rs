@@ -36,7 +36,8 @@ const WRAP: u32 = 4;
 #[derive(Debug, Clone)]
 pub struct Discs<R> {
     discs: Vec<Disc>,
-    links: Vec<Link>,
+    /// Per disc: its cell membership and its kept pair, in one record.
+    slots: Vec<Slot>,
     grid: Grid,
     domain: Domain,
     radius: f64,
@@ -45,9 +46,30 @@ pub struct Discs<R> {
     /// Per axis: lowest and highest centre coordinate between walls (R, L − R).
     range: [(f64, f64); 2],
     rule: R,
-    /// Per disc: the earliest pair event among all it has predicted since its trajectory last
+}
+
+/// What a disc keeps besides its state: its place in the cell list and its kept pair. A
+/// prediction reads the one (the disc's cell) and writes the other, so they share a 32-byte
+/// record, one cache line instead of one in each of two arrays (N = 10⁶: ~2.5 fewer misses a
+/// collision).
+#[derive(Debug, Clone)]
+struct Slot {
+    link: Link,
+    /// The earliest pair event among all the disc has predicted since its trajectory last
     /// changed (see [`Reserve`]).
-    reserve: Vec<Cell<Reserve>>,
+    kept: Cell<Reserve>,
+}
+
+impl std::borrow::Borrow<Link> for Slot {
+    fn borrow(&self) -> &Link {
+        &self.link
+    }
+}
+
+impl std::borrow::BorrowMut<Link> for Slot {
+    fn borrow_mut(&mut self) -> &mut Link {
+        &mut self.link
+    }
 }
 
 /// A disc's earliest pair event among all the pairs it has predicted since its last full
@@ -152,12 +174,15 @@ impl<R: CollisionRule> Discs<R> {
                 d
             })
             .collect();
-        let mut links = vec![
-            Link {
-                cell: 0,
-                prev: NONE,
-                serial: 0,
-                face: 0,
+        let mut slots = vec![
+            Slot {
+                link: Link {
+                    cell: 0,
+                    prev: NONE,
+                    serial: 0,
+                    face: 0,
+                },
+                kept: Cell::new(NO_RESERVE),
             };
             n
         ];
@@ -165,12 +190,12 @@ impl<R: CollisionRule> Discs<R> {
         for i in (0..n).rev() {
             let r = discs[i].position_at(now);
             let c = grid.join([grid.axes[0].cell_of(r.x), grid.axes[1].cell_of(r.y)]);
-            grid.insert(&mut links, &mut discs, i as u32, c);
+            grid.insert(&mut slots, &mut discs, i as u32, c);
         }
         let range = [0, 1].map(|a| domain.centre_range(a, radius));
         Self {
             discs,
-            links,
+            slots,
             grid,
             domain,
             radius,
@@ -178,7 +203,6 @@ impl<R: CollisionRule> Discs<R> {
             mass: system.mass,
             range,
             rule,
-            reserve: vec![Cell::new(NO_RESERVE); n],
         }
     }
 
@@ -234,15 +258,12 @@ impl<R: CollisionRule> Discs<R> {
     /// accounting.
     pub fn memory_bytes(&self) -> usize {
         self.discs.capacity() * std::mem::size_of::<Disc>()
-            + self.links.capacity() * std::mem::size_of::<Link>()
-            + self.reserve.capacity() * std::mem::size_of::<Cell<Reserve>>()
+            + self.slots.capacity() * std::mem::size_of::<Slot>()
             + self.grid.head.capacity() * std::mem::size_of::<u32>()
     }
 
     /// Bytes per disc of the per-disc data (disc state, cell link, kept pair).
-    pub const BYTES_PER_DISC: usize = std::mem::size_of::<Disc>()
-        + std::mem::size_of::<Link>()
-        + std::mem::size_of::<Cell<Reserve>>();
+    pub const BYTES_PER_DISC: usize = std::mem::size_of::<Disc>() + std::mem::size_of::<Slot>();
 
     /// The displacement from disc `i` to disc `j` at time `t`, nearest image.
     pub fn separation(&self, i: usize, j: usize, t: f64) -> Vec2 {
@@ -278,8 +299,8 @@ impl<R: CollisionRule> Discs<R> {
     #[inline]
     fn cell_pair(&self, i: usize, j: usize) -> Option<Event> {
         let (lo, hi) = if i < j { (i, j) } else { (j, i) };
-        let clo = self.grid.split(self.links[lo].cell);
-        let chi = self.grid.split(self.links[hi].cell);
+        let clo = self.grid.split(self.slots[lo].link.cell);
+        let chi = self.grid.split(self.slots[hi].link.cell);
         let mut shifts = [[0.0; 3]; 2];
         let mut lens = [1usize; 2];
         for a in 0..2 {
@@ -370,7 +391,7 @@ impl<R: CollisionRule> Discs<R> {
     #[inline]
     fn crossing(&self, t: f64, i: usize, code: u32) -> Event {
         let mut e = Event::crossing(t, i, self.discs[i].count, code);
-        e.count_j = self.links[i].serial;
+        e.count_j = self.slots[i].link.serial;
         e
     }
 
@@ -491,7 +512,7 @@ impl<R: CollisionRule> Discs<R> {
                 count: self.discs[p as usize].count,
             }
         };
-        self.reserve[i].set(r);
+        self.slots[i].kept.set(r);
     }
 
     /// The pair event `(time, lo, hi)` found by [`Discs::pair_minimum`], if any.
@@ -587,10 +608,10 @@ impl<R: CollisionRule> Discs<R> {
     #[inline]
     fn relink(&mut self, i: usize, c: [u32; 2]) {
         let cell = self.grid.join(c);
-        if cell != self.links[i].cell {
-            self.grid.remove(&mut self.links, &mut self.discs, i as u32);
+        if cell != self.slots[i].link.cell {
+            self.grid.remove(&mut self.slots, &mut self.discs, i as u32);
             self.grid
-                .insert(&mut self.links, &mut self.discs, i as u32, cell);
+                .insert(&mut self.slots, &mut self.discs, i as u32, cell);
         }
     }
 
@@ -663,7 +684,7 @@ impl<R: CollisionRule> Discs<R> {
         d.count = d.count.wrapping_add(1);
         let ax = self.grid.axes[a];
         if ax.mode == AxisMode::Cells {
-            let mut c = self.grid.split(self.links[i].cell);
+            let mut c = self.grid.split(self.slots[i].link.cell);
             c[a] = if upper { 0 } else { ax.n - 1 };
             self.relink(i, c);
         }
@@ -671,10 +692,10 @@ impl<R: CollisionRule> Discs<R> {
 
     fn execute_crossing(&mut self, i: usize, face: u32) {
         let a = (face / 2) as usize;
-        let mut c = self.grid.split(self.links[i].cell);
+        let mut c = self.grid.split(self.slots[i].link.cell);
         c[a] = if face % 2 == 1 { c[a] + 1 } else { c[a] - 1 };
         self.relink(i, c);
-        let l = &mut self.links[i];
+        let l = &mut self.slots[i].link;
         l.serial = l.serial.wrapping_add(1);
         l.face = face as u8;
     }
@@ -701,13 +722,13 @@ impl<R: CollisionRule> Model for Discs<R> {
             EventKind::Wall => self.discs[i].count == e.count_i,
             EventKind::Crossing => {
                 self.discs[i].count == e.count_i
-                    && (e.j >= WRAP || self.links[i].serial == e.count_j)
+                    && (e.j >= WRAP || self.slots[i].link.serial == e.count_j)
             }
         }
     }
 
     fn predict<F: FnMut(Event)>(&self, i: usize, sink: &mut F) {
-        let c = self.grid.split(self.links[i].cell);
+        let c = self.grid.split(self.slots[i].link.cell);
         let (xs, nx) = self.grid.axes[0].neighbours(c[0]);
         let (ys, ny) = self.grid.axes[1].neighbours(c[1]);
         self.pairs_in(i, &xs[..nx], &ys[..ny], sink);
@@ -726,7 +747,7 @@ impl<R: CollisionRule> Model for Discs<R> {
             });
             return best;
         }
-        let c = self.grid.split(self.links[i].cell);
+        let c = self.grid.split(self.slots[i].link.cell);
         let (xs, nx) = axes[0].neighbours(c[0]);
         let (ys, ny) = axes[1].neighbours(c[1]);
         let pair = self.pair_minimum(i, &xs[..nx], &ys[..ny]);
@@ -742,7 +763,7 @@ impl<R: CollisionRule> Model for Discs<R> {
     /// since) against the pairs with the line of cells the crossing made adjacent, then the
     /// boundary events. Falls back to [`Model::earliest`] when nothing valid was kept.
     fn earliest_regrouped(&self, i: usize) -> Event {
-        let r = self.reserve[i].get();
+        let r = self.slots[i].kept.get();
         if r.time.is_nan() {
             return self.earliest(i);
         }
@@ -759,7 +780,7 @@ impl<R: CollisionRule> Model for Discs<R> {
                 (r.time, p, iu)
             };
         }
-        let l = &self.links[i];
+        let l = &self.slots[i].link;
         let a = usize::from(l.face / 2);
         let c = self.grid.split(l.cell);
         if let Some(b) = self.grid.axes[a].beyond(c[a], l.face % 2 == 1) {
@@ -784,7 +805,7 @@ impl<R: CollisionRule> Model for Discs<R> {
     }
 
     fn predict_regrouped<F: FnMut(Event)>(&self, i: usize, sink: &mut F) {
-        let l = &self.links[i];
+        let l = &self.slots[i].link;
         let a = usize::from(l.face / 2);
         let up = l.face % 2 == 1;
         let c = self.grid.split(l.cell);

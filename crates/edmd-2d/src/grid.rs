@@ -4,6 +4,7 @@
 
 use crate::geometry::{Boundary, Domain};
 use edmd_core::particle::Particle;
+use std::borrow::BorrowMut;
 
 /// "No disc": the end of a list.
 pub(crate) const NONE: u32 = u32::MAX;
@@ -222,23 +223,36 @@ impl Grid {
         c[1] * self.nx() + c[0]
     }
 
-    /// Puts disc `i` at the front of `cell`'s list.
+    /// Puts disc `i` at the front of `cell`'s list. `links` holds each disc's [`Link`],
+    /// alone or inside a larger per-disc record.
     #[inline]
-    pub fn insert<V>(&mut self, links: &mut [Link], discs: &mut [Particle<V>], i: u32, cell: u32) {
+    pub fn insert<L: BorrowMut<Link>, V>(
+        &mut self,
+        links: &mut [L],
+        discs: &mut [Particle<V>],
+        i: u32,
+        cell: u32,
+    ) {
         let h = self.head[cell as usize];
-        links[i as usize].cell = cell;
-        links[i as usize].prev = NONE;
+        let l = links[i as usize].borrow_mut();
+        l.cell = cell;
+        l.prev = NONE;
         discs[i as usize].link = h;
         if h != NONE {
-            links[h as usize].prev = i;
+            links[h as usize].borrow_mut().prev = i;
         }
         self.head[cell as usize] = i;
     }
 
     /// Takes disc `i` out of its cell's list.
     #[inline]
-    pub fn remove<V>(&mut self, links: &mut [Link], discs: &mut [Particle<V>], i: u32) {
-        let Link { cell, prev, .. } = links[i as usize];
+    pub fn remove<L: BorrowMut<Link>, V>(
+        &mut self,
+        links: &mut [L],
+        discs: &mut [Particle<V>],
+        i: u32,
+    ) {
+        let Link { cell, prev, .. } = *links[i as usize].borrow();
         let next = discs[i as usize].link;
         if prev == NONE {
             self.head[cell as usize] = next;
@@ -246,7 +260,7 @@ impl Grid {
             discs[prev as usize].link = next;
         }
         if next != NONE {
-            links[next as usize].prev = prev;
+            links[next as usize].borrow_mut().prev = prev;
         }
     }
 }
