@@ -3,12 +3,13 @@
 
 use crate::vector::Vector;
 
-/// The later of two particle clocks, the time a pair prediction starts from.
+/// The later of two times that are never NaN: the clock a pair prediction starts from (the
+/// later of the two particles'), or a time step held at 0 or after.
 ///
-/// Clocks are never NaN, so this is one compare where `f64::max` also pays for NaN handling
-/// (a blend of four more instructions per candidate pair in the prediction loops). Every
-/// prediction of a pair, in the hot loops and in the all-pairs reference, starts from this
-/// value, so they agree to the bit.
+/// One compare, where `f64::max` also pays for NaN handling (a blend of four more
+/// instructions per candidate pair in the prediction loops). Every prediction, in the hot
+/// loops and in the all-pairs reference, goes through this one function, so they agree to the
+/// bit.
 ///
 /// ```
 /// assert_eq!(edmd_core::kinematics::later(1.0, 2.5), 2.5);
