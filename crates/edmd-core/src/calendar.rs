@@ -191,7 +191,8 @@ impl CalendarQueue {
             self.heap_place(k, last);
             if k > 0 && self.less(last, self.current[(k - 1) / 2]) {
                 self.sift_up(k);
-            } else {
+            } else if 2 * k + 1 < self.current.len() {
+                // A hole without children (a heap of two, the usual case) needs no sift.
                 self.sift_down(k);
             }
         }
