@@ -107,8 +107,9 @@ pub fn run(quick: bool) -> Result<bool, String> {
     let started = Instant::now();
     // The fastest of a few runs: load from elsewhere only ever slows a run down, so the
     // minimum is the best estimate of the code's own cost (the slow N = 10⁶ figures run
-    // twice, the all-pairs scan once). The repeats are rounds over all figures, not back-to-back runs of
-    // one, so that a stretch of outside load does not fall on every run of the same figure.
+    // twice, the all-pairs scan once). The repeats are rounds over all figures, not
+    // back-to-back runs of one, so that a stretch of outside load does not fall on every run
+    // of the same figure.
     let jobs = jobs(quick);
     let rounds = if quick { 1 } else { REPEATS };
     let mut best: Vec<Option<Figure>> = vec![None; jobs.len()];
