@@ -30,6 +30,10 @@ pub enum Ends {
     Periodic,
 }
 
+/// From this many beads up, the calendar queue tells the chain its next events
+/// ([`Model::look_ahead`]).
+const LOOK_AHEAD_FROM: usize = 20_000;
+
 /// Wall numbers in events and observers.
 pub const LEFT: u32 = 0;
 /// Wall numbers in events and observers.
@@ -188,6 +192,24 @@ impl<R: CollisionRule> Model for Chain<R> {
     #[inline]
     fn counter(&self, i: usize) -> u32 {
         self.beads[i].count
+    }
+
+    /// Two events ahead once the chain outgrows the cache (~2·10⁴ beads with the queue's
+    /// records); none below.
+    fn look_ahead(&self) -> usize {
+        if self.beads.len() >= LOOK_AHEAD_FROM {
+            2
+        } else {
+            0
+        }
+    }
+
+    /// The beads an event of bead `i` reads lie together: `i − 1` to `i + 2` (two cache lines).
+    #[inline]
+    fn prefetch(&self, e: &Event, _ahead: usize) {
+        let i = e.i as usize;
+        edmd_core::hint::prefetch(&self.beads, i.wrapping_sub(1));
+        edmd_core::hint::prefetch(&self.beads, i + 2);
     }
 
     #[inline]

@@ -162,6 +162,28 @@ fn priority_queues_and_all_pairs_scan_give_identical_event_sequences() {
     }
 }
 
+/// From 2·10⁴ beads up the calendar queue tells the chain its next events and the chain
+/// prefetches the beads they will read (`Model::look_ahead`): a hint, which must change no
+/// event, at the ends of a walled line and across the seam of a ring alike.
+#[test]
+fn the_calendar_look_ahead_of_a_long_chain_keeps_the_sequence() {
+    for (seed, ends) in [
+        (6, r#""left": "wall", "right": "wall""#),
+        (7, r#""periodic": true"#),
+    ] {
+        let p = scene(&format!(
+            r#"{{"dimension": 1, "box": {{"length": 8000.0, {ends}}}, "radius": 0.15,
+                "generate": {{"count": 20000, "positions": "random", "velocities": {{"maxwell": {{"temperature": 1.0}}}}}},
+                "seed": {seed}, "stop": {{"collisions": 3000}}}}"#
+        ));
+        assert!(p.chain(constant(1.0, 1.0)).look_ahead() > 0);
+        let c = sequence(&p, EarliestEventQueue::new(), 1.0);
+        let d = sequence(&p, CalendarQueue::new(), 1.0);
+        assert_eq!(c.len(), 3000, "seed {seed}");
+        assert_eq!(d, c, "seed {seed}: calendar queue vs earliest-event queue");
+    }
+}
+
 #[test]
 fn beads_starting_in_contact_resolve_in_the_documented_order() {
     // Newton's cradle: three touching point beads, the first moving. Simultaneous contacts are

@@ -31,6 +31,10 @@ pub type Disc = Particle<Vec2>;
 /// First crossing code of a periodic wrap (`WRAP + face`).
 const WRAP: u32 = 4;
 
+/// From this many discs up, the calendar queue tells the model its next events
+/// ([`Model::look_ahead`]).
+const LOOK_AHEAD_FROM: usize = 20_000;
+
 /// Hard discs of one radius and mass in a box, with collision rule `R` (a type, so an elastic
 /// scene pays nothing for inelasticity).
 #[derive(Debug, Clone)]
@@ -424,6 +428,13 @@ impl<R: CollisionRule> Discs<R> {
         });
     }
 
+    /// The discs an event moves: `i`, and `j` for a pair.
+    #[inline]
+    fn participants(&self, e: &Event) -> impl Iterator<Item = usize> {
+        let j = (e.kind == EventKind::Pair).then_some(e.j as usize);
+        std::iter::once(e.i as usize).chain(j)
+    }
+
     /// Calls `f(time, lo, hi)` for every pair of disc `i` with the discs of the cells `xs` × `ys`
     /// that will touch (boxes in [`AxisMode::Images`] never come here).
     ///
@@ -710,6 +721,57 @@ impl<R: CollisionRule> Model for Discs<R> {
     #[inline]
     fn counter(&self, i: usize) -> u32 {
         self.discs[i].count
+    }
+
+    /// Three events ahead once the state outgrows the cache (a few MB: ~2·10⁴ discs); none below.
+    fn look_ahead(&self) -> usize {
+        if self.discs.len() >= LOOK_AHEAD_FROM {
+            3
+        } else {
+            0
+        }
+    }
+
+    /// Three steps, one per event of look-ahead, each reading only what the step before
+    /// brought in: the event's discs and slots; the cell heads of the rows around disc `i`;
+    /// the first disc of each of those nine cells (the walk then waits for at most the rest of
+    /// each list).
+    #[inline]
+    fn prefetch(&self, e: &Event, ahead: usize) {
+        use edmd_core::hint::prefetch;
+        let i = e.i as usize;
+        match ahead {
+            3 => {
+                prefetch(&self.discs, i);
+                prefetch(&self.slots, i);
+                if e.kind == EventKind::Pair {
+                    prefetch(&self.discs, e.j as usize);
+                    prefetch(&self.slots, e.j as usize);
+                }
+            }
+            2 => {
+                let nx = self.grid.nx() as usize;
+                for p in self.participants(e) {
+                    let c = self.slots[p].link.cell as usize;
+                    for row in [c.wrapping_sub(nx), c, c.wrapping_add(nx)] {
+                        prefetch(&self.grid.head, row.wrapping_sub(1));
+                    }
+                }
+            }
+            _ => {
+                let nx = self.grid.nx() as usize;
+                for p in self.participants(e) {
+                    let c = self.slots[p].link.cell as usize;
+                    for row in [c.wrapping_sub(nx), c, c.wrapping_add(nx)] {
+                        for k in row.wrapping_sub(1)..=row.wrapping_add(1) {
+                            if let Some(&h) = self.grid.head.get(k) {
+                                prefetch(&self.discs, h as usize);
+                            }
+                        }
+                    }
+                }
+            }
+        }
     }
 
     #[inline]

@@ -7,7 +7,7 @@ mod common;
 
 use edmd_2d::{Boundary, Discs, Domain, System};
 use edmd_core::{
-    AllPairs, CalendarQueue, EarliestEventQueue, Elastic, EventHeap, EventRecord, Scheduler,
+    AllPairs, CalendarQueue, EarliestEventQueue, Elastic, EventHeap, EventRecord, Model, Scheduler,
     Simulation, Stop,
 };
 
@@ -150,6 +150,29 @@ fn crossings_predicted_from_the_kept_pair_give_the_heap_sequence_over_long_runs(
         assert!(
             run_with(&s, EarliestEventQueue::new(), k) == heap,
             "{boundary:?} φ = {phi}: earliest-event queue differs"
+        );
+    }
+}
+
+/// From 2·10⁴ discs up the calendar queue tells the model its next events and the model
+/// prefetches what they will read (`Model::look_ahead`): a hint that reads the cell list of
+/// discs near walls and across periodic faces, and must change no collision.
+#[test]
+fn the_calendar_look_ahead_of_a_large_box_keeps_the_sequence() {
+    for (boundary, phi, seed) in [
+        ([Boundary::Periodic; 2], 0.6, 61),
+        ([Boundary::Walls; 2], 0.3, 62),
+    ] {
+        let s = common::system(boundary, 20_000, phi, seed);
+        assert!(Discs::new(&s, Elastic).unwrap().look_ahead() > 0);
+        let k = 40_000;
+        let queue = run_with(&s, EarliestEventQueue::new(), k);
+        assert_eq!(queue.len() as u64, k);
+        let calendar = run_with(&s, CalendarQueue::new(), k);
+        let first = queue.iter().zip(&calendar).position(|(x, y)| x != y);
+        assert!(
+            first.is_none(),
+            "{boundary:?} φ = {phi}: calendar differs at collision {first:?}"
         );
     }
 }

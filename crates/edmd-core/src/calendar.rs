@@ -60,6 +60,8 @@ pub struct CalendarQueue {
     inv_width: f64,
     bucket: u64,
     mask: u64,
+    /// [`Model::look_ahead`], asked at the rebuild.
+    ahead: usize,
 }
 
 impl CalendarQueue {
@@ -291,6 +293,38 @@ impl CalendarQueue {
     }
 }
 
+impl CalendarQueue {
+    /// Tells the model which events are probably next ([`Model::prefetch`]): the rest of the
+    /// current bucket (the heap root's children), then the entries of the following buckets
+    /// in bucket order, up to [`Model::look_ahead`] of them; and starts loading the first
+    /// entry of the bucket after those, so that reading it next time finds it in the cache.
+    #[inline]
+    fn look_ahead<M: Model>(&self, model: &M) {
+        let depth = self.ahead;
+        if depth == 0 {
+            return;
+        }
+        let mut got = 0;
+        let kids = &self.current[1.min(self.current.len())..3.min(self.current.len())];
+        for &q in kids {
+            got += 1;
+            model.prefetch(&self.nodes[q as usize].entry, got);
+        }
+        let mut b = self.bucket + 1;
+        while got < depth && b <= self.bucket + depth as u64 {
+            let mut q = self.heads[(b & self.mask) as usize];
+            while q != NONE && got < depth {
+                got += 1;
+                let node = &self.nodes[q as usize];
+                model.prefetch(&node.entry, got);
+                q = node.next;
+            }
+            b += 1;
+        }
+        crate::hint::prefetch(&self.nodes, self.heads[(b & self.mask) as usize] as usize);
+    }
+}
+
 #[derive(Debug, Clone, Copy)]
 enum ListHead {
     Ring(usize),
@@ -338,6 +372,7 @@ impl<M: Model> Scheduler<M> for CalendarQueue {
         self.overflow = NONE;
         self.overflow_min = u64::MAX;
         self.in_ring = 0;
+        self.ahead = model.look_ahead();
         for p in 0..n as u32 {
             self.attach(p);
         }
@@ -356,6 +391,7 @@ impl<M: Model> Scheduler<M> for CalendarQueue {
                 self.set(p, fresh);
                 continue;
             }
+            self.look_ahead(model);
             return (e.time <= horizon).then_some(e);
         }
     }

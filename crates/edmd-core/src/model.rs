@@ -109,6 +109,20 @@ pub trait Model {
     /// Total kinetic energy, computed from the velocities.
     fn kinetic_energy(&self) -> f64;
 
+    /// How many events ahead the calendar queue should tell the model what is coming
+    /// ([`Model::prefetch`]); asked once per rebuild. 0, the default, turns the look-ahead
+    /// off: a state that fits in the cache gains nothing from it and pays its instructions.
+    fn look_ahead(&self) -> usize {
+        0
+    }
+
+    /// A hint: `event` is probably the `ahead`-th next event (1 ..= [`Model::look_ahead`]). A
+    /// large model, whose state does not fit in the cache, may start loading what that event
+    /// will read, a step at a time: the further ahead, the less of it is in the cache yet. It
+    /// must change nothing.
+    #[inline]
+    fn prefetch(&self, _event: &Event, _ahead: usize) {}
+
     /// Can a collision lose energy? Only then can collision intervals shrink geometrically
     /// (inelastic collapse), so only then does the event loop keep the collapse detector's
     /// per-particle record (40 bytes a particle and two cache lines an event). An elastic
