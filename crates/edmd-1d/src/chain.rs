@@ -149,10 +149,17 @@ impl<R: CollisionRule> Chain<R> {
         let (ahead, shift) = self.ahead(behind)?;
         let a = &self.beads[behind];
         let b = &self.beads[ahead];
+        let t = self.contact_time(a, b, shift)?;
+        Some(Event::pair(t, behind, a.count, ahead, b.count))
+    }
+
+    /// When bead `a` meets bead `b` ahead of it (`b` unwrapped by `shift`), from the later
+    /// clock; `None` if they never close.
+    #[inline]
+    fn contact_time(&self, a: &Particle<f64>, b: &Particle<f64>, shift: f64) -> Option<f64> {
         let t0 = later(a.t, b.t);
         let gap = (b.position_at(t0) + shift) - a.position_at(t0) - 2.0 * self.radius;
-        let dt = closing_time(gap, a.v - b.v)?;
-        Some(Event::pair(t0 + dt, behind, a.count, ahead, b.count))
+        Some(t0 + closing_time(gap, a.v - b.v)?)
     }
 
     /// The wall events of bead `i`, if it is an end bead facing a wall.
@@ -229,6 +236,27 @@ impl<R: CollisionRule> Model for Chain<R> {
             sink(e);
         }
         self.walls(i, sink);
+    }
+
+    /// A bead inside the line has two events, its contacts behind and ahead, and no wall or
+    /// seam: the earlier of two times, ties to the pair behind (its lower index comes first in
+    /// the event order), with no events built and compared. The end beads take the general
+    /// path ([`edmd_core::model::earliest_predicted`], which this equals; tested).
+    #[inline]
+    fn earliest(&self, i: usize) -> Event {
+        let n = self.beads.len();
+        if i == 0 || i + 1 >= n {
+            return edmd_core::model::earliest_predicted(self, i);
+        }
+        let (a, b, c) = (&self.beads[i - 1], &self.beads[i], &self.beads[i + 1]);
+        let behind = self.contact_time(a, b, 0.0);
+        let ahead = self.contact_time(b, c, 0.0);
+        match (behind, ahead) {
+            (Some(tb), Some(ta)) if ta < tb => Event::pair(ta, i, b.count, i + 1, c.count),
+            (Some(tb), _) => Event::pair(tb, i - 1, a.count, i, b.count),
+            (None, Some(ta)) => Event::pair(ta, i, b.count, i + 1, c.count),
+            (None, None) => Event::NEVER,
+        }
     }
 
     /// In one dimension order never changes, so the only pairs that can ever touch are

@@ -162,6 +162,70 @@ fn priority_queues_and_all_pairs_scan_give_identical_event_sequences() {
     }
 }
 
+/// `Chain::earliest` answers an inner bead from its two contact times alone; it must be the
+/// minimum of everything `predict` reports, ties included, for every bead of walled, open and
+/// periodic chains, fresh and after collisions have moved their clocks apart.
+#[test]
+fn a_beads_earliest_event_is_the_minimum_of_its_predictions() {
+    let check = |chain: &Chain<Constant>, what: &str| {
+        for i in 0..chain.len() {
+            let fast = chain.earliest(i);
+            let reference = edmd_core::model::earliest_predicted(chain, i);
+            assert_eq!(
+                (
+                    fast.time.to_bits(),
+                    fast.i,
+                    fast.j,
+                    fast.kind,
+                    fast.count_i,
+                    fast.count_j
+                ),
+                (
+                    reference.time.to_bits(),
+                    reference.i,
+                    reference.j,
+                    reference.kind,
+                    reference.count_i,
+                    reference.count_j
+                ),
+                "{what}: bead {i}"
+            );
+        }
+    };
+    // Bead 1 meets both neighbours at t = 2 exactly: the tie goes to the pair (0, 1).
+    let tie = Chain::new(
+        &[0.0, 2.0, 4.0, 6.0],
+        &[1.0, 0.0, -1.0, 0.0],
+        0.0,
+        1.0,
+        8.0,
+        WALLS,
+        constant(1.0, 1.0),
+    );
+    assert_eq!((tie.earliest(1).i, tie.earliest(1).j), (0, 1));
+    check(&tie, "tie");
+    for (seed, ends) in [
+        (11, r#""left": "wall", "right": "wall""#),
+        (12, r#""left": "open", "right": "wall""#),
+        (13, r#""periodic": true"#),
+    ] {
+        let p = scene(&format!(
+            r#"{{"dimension": 1, "box": {{"length": 30.0, {ends}}}, "radius": 0.2,
+                "generate": {{"count": 40, "positions": "random", "velocities": {{"maxwell": {{"temperature": 1.0}}}}}},
+                "seed": {seed}, "stop": {{"collisions": 500}}}}"#
+        ));
+        check(&p.chain(constant(0.9, 1.0)), &format!("seed {seed}, fresh"));
+        let mut sim = Simulation::new(
+            p.chain(constant(0.9, 1.0)),
+            EarliestEventQueue::new(),
+            (),
+            0.0,
+        );
+        sim.run(Stop::Collisions(500));
+        check(&sim.model, &format!("seed {seed}, after 500 collisions"));
+    }
+}
+
 /// From 2·10⁴ beads up the calendar queue tells the chain its next events and the chain
 /// prefetches the beads they will read (`Model::look_ahead`): a hint, which must change no
 /// event, at the ends of a walled line and across the seam of a ring alike.

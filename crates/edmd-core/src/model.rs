@@ -63,13 +63,7 @@ pub trait Model {
     /// minimum.
     #[inline]
     fn earliest(&self, i: usize) -> Event {
-        let mut best = Event::NEVER;
-        self.predict(i, &mut |e: Event| {
-            if e < best {
-                best = e;
-            }
-        });
-        best
+        earliest_predicted(self, i)
     }
 
     /// The entry of particle `i` after a [`Outcome::Regrouped`] crossing, for the queues that
@@ -131,4 +125,18 @@ pub trait Model {
     fn dissipative(&self) -> bool {
         true
     }
+}
+
+/// The minimum of the events [`Model::predict`] reports for `i`, or [`Event::NEVER`]: what
+/// [`Model::earliest`] returns unless a model answers faster, and the reference such an
+/// answer must equal.
+#[inline]
+pub fn earliest_predicted<M: Model + ?Sized>(model: &M, i: usize) -> Event {
+    let mut best = Event::NEVER;
+    model.predict(i, &mut |e: Event| {
+        if e < best {
+            best = e;
+        }
+    });
+    best
 }
