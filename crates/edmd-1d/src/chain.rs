@@ -30,10 +30,6 @@ pub enum Ends {
     Periodic,
 }
 
-/// From this many beads up, the calendar queue tells the chain its next events
-/// ([`Model::look_ahead`]).
-const LOOK_AHEAD_FROM: usize = 20_000;
-
 /// Wall numbers in events and observers.
 pub const LEFT: u32 = 0;
 /// Wall numbers in events and observers.
@@ -201,14 +197,10 @@ impl<R: CollisionRule> Model for Chain<R> {
         self.beads[i].count
     }
 
-    /// Two events ahead once the chain outgrows the cache (~2·10⁴ beads with the queue's
-    /// records); none below.
+    /// Two events ahead once the chain outgrows the cache
+    /// ([`edmd_core::model::LOOK_AHEAD_FROM`] beads); none below.
     fn look_ahead(&self) -> usize {
-        if self.beads.len() >= LOOK_AHEAD_FROM {
-            2
-        } else {
-            0
-        }
+        edmd_core::model::look_ahead_depth(self.beads.len(), 2)
     }
 
     /// The beads an event of bead `i` reads lie together: `i − 1` to `i + 2` (two cache lines).

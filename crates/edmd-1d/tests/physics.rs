@@ -127,6 +127,22 @@ fn elastic_ring_conserves_momentum_and_the_velocity_multiset() {
     assert!(x[x.len() - 1] - x[0] <= 30.0 - 0.4 + 1e-9);
 }
 
+/// A scene of `count` beads at random positions with Maxwell velocities (T = 1) on a line of
+/// `length` with the given `ends` (scene-file JSON).
+fn random_chain(
+    ends: &str,
+    length: f64,
+    radius: f64,
+    count: usize,
+    seed: u64,
+) -> edmd_1d::scene::Prepared {
+    scene(&format!(
+        r#"{{"dimension": 1, "box": {{"length": {length:?}, {ends}}}, "radius": {radius:?},
+            "generate": {{"count": {count}, "positions": "random", "velocities": {{"maxwell": {{"temperature": 1.0}}}}}},
+            "seed": {seed}, "stop": {{"collisions": 3000}}}}"#
+    ))
+}
+
 fn sequence<S: Scheduler<Chain<Constant>>>(
     p: &edmd_1d::scene::Prepared,
     s: S,
@@ -146,11 +162,7 @@ fn priority_queues_and_all_pairs_scan_give_identical_event_sequences() {
         (4, r#""periodic": true"#, 0.97),
         (5, r#""left": "open", "right": "wall""#, 1.0),
     ] {
-        let p = scene(&format!(
-            r#"{{"dimension": 1, "box": {{"length": 25.0, {ends}}}, "radius": 0.15,
-                "generate": {{"count": 30, "positions": "random", "velocities": {{"maxwell": {{"temperature": 1.0}}}}}},
-                "seed": {seed}, "stop": {{"collisions": 3000}}}}"#
-        ));
+        let p = random_chain(ends, 25.0, 0.15, 30, seed);
         let a = sequence(&p, EventHeap::new(), e);
         let b = sequence(&p, AllPairs, e);
         let c = sequence(&p, EarliestEventQueue::new(), e);
@@ -209,11 +221,7 @@ fn a_beads_earliest_event_is_the_minimum_of_its_predictions() {
         (12, r#""left": "open", "right": "wall""#),
         (13, r#""periodic": true"#),
     ] {
-        let p = scene(&format!(
-            r#"{{"dimension": 1, "box": {{"length": 30.0, {ends}}}, "radius": 0.2,
-                "generate": {{"count": 40, "positions": "random", "velocities": {{"maxwell": {{"temperature": 1.0}}}}}},
-                "seed": {seed}, "stop": {{"collisions": 500}}}}"#
-        ));
+        let p = random_chain(ends, 30.0, 0.2, 40, seed);
         check(&p.chain(constant(0.9, 1.0)), &format!("seed {seed}, fresh"));
         let mut sim = Simulation::new(
             p.chain(constant(0.9, 1.0)),
@@ -235,11 +243,7 @@ fn the_calendar_look_ahead_of_a_long_chain_keeps_the_sequence() {
         (6, r#""left": "wall", "right": "wall""#),
         (7, r#""periodic": true"#),
     ] {
-        let p = scene(&format!(
-            r#"{{"dimension": 1, "box": {{"length": 8000.0, {ends}}}, "radius": 0.15,
-                "generate": {{"count": 20000, "positions": "random", "velocities": {{"maxwell": {{"temperature": 1.0}}}}}},
-                "seed": {seed}, "stop": {{"collisions": 3000}}}}"#
-        ));
+        let p = random_chain(ends, 8000.0, 0.15, 20_000, seed);
         assert!(p.chain(constant(1.0, 1.0)).look_ahead() > 0);
         let c = sequence(&p, EarliestEventQueue::new(), 1.0);
         let d = sequence(&p, CalendarQueue::new(), 1.0);

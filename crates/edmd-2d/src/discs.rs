@@ -31,10 +31,6 @@ pub type Disc = Particle<Vec2>;
 /// First crossing code of a periodic wrap (`WRAP + face`).
 const WRAP: u32 = 4;
 
-/// From this many discs up, the calendar queue tells the model its next events
-/// ([`Model::look_ahead`]).
-const LOOK_AHEAD_FROM: usize = 20_000;
-
 /// Hard discs of one radius and mass in a box, with collision rule `R` (a type, so an elastic
 /// scene pays nothing for inelasticity).
 #[derive(Debug, Clone)]
@@ -723,13 +719,10 @@ impl<R: CollisionRule> Model for Discs<R> {
         self.discs[i].count
     }
 
-    /// Three events ahead once the state outgrows the cache (a few MB: ~2·10⁴ discs); none below.
+    /// Three events ahead once the state outgrows the cache
+    /// ([`edmd_core::model::LOOK_AHEAD_FROM`] discs); none below.
     fn look_ahead(&self) -> usize {
-        if self.discs.len() >= LOOK_AHEAD_FROM {
-            3
-        } else {
-            0
-        }
+        edmd_core::model::look_ahead_depth(self.discs.len(), 3)
     }
 
     /// Three steps, one per event of look-ahead, each reading only what the step before

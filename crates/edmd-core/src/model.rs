@@ -140,3 +140,25 @@ pub fn earliest_predicted<M: Model + ?Sized>(model: &M, i: usize) -> Event {
     });
     best
 }
+
+/// From this many particles up a model's state (with the queue's records, ~100–200 B a
+/// particle) outgrows a core's 2 MB cache and the calendar's look-ahead pays for itself
+/// (measured: slower at 10⁴ discs, 17 % faster at 10⁵).
+pub const LOOK_AHEAD_FROM: usize = 20_000;
+
+/// What a model of `n` particles answers to [`Model::look_ahead`]: `depth` from
+/// [`LOOK_AHEAD_FROM`] particles up, 0 below.
+///
+/// ```
+/// use edmd_core::model::look_ahead_depth;
+/// assert_eq!(look_ahead_depth(1_000, 3), 0);
+/// assert_eq!(look_ahead_depth(1_000_000, 3), 3);
+/// ```
+#[inline]
+pub fn look_ahead_depth(n: usize, depth: usize) -> usize {
+    if n >= LOOK_AHEAD_FROM {
+        depth
+    } else {
+        0
+    }
+}
