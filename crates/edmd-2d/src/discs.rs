@@ -726,9 +726,9 @@ impl<R: CollisionRule> Model for Discs<R> {
     }
 
     /// Three steps, one per event of look-ahead, each reading only what the step before
-    /// brought in: the event's discs and slots; the cell heads of the rows around disc `i`;
-    /// the first disc of each of those nine cells (the walk then waits for at most the rest of
-    /// each list).
+    /// brought in: the event's discs and slots; the three rows of cell heads around each of
+    /// its discs; the first disc of each of those nine cells (the walks then wait for at most
+    /// the rest of each list).
     #[inline]
     fn prefetch(&self, e: &Event, ahead: usize) {
         use edmd_core::hint::prefetch;

@@ -291,9 +291,7 @@ impl CalendarQueue {
         }
         true
     }
-}
 
-impl CalendarQueue {
     /// Tells the model which events are probably next ([`Model::prefetch`]): the rest of the
     /// current bucket (the heap root's children), then the entries of the following buckets
     /// in bucket order, up to [`Model::look_ahead`] of them; and starts loading the first
