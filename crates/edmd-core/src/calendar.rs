@@ -239,6 +239,12 @@ impl CalendarQueue {
 
     #[inline]
     fn set(&mut self, p: usize, e: Event) {
+        // In a large system the new bucket's head is a miss: asked for first, it overlaps the
+        // misses of the removal instead of following them.
+        if self.ahead != 0 {
+            let k = self.index_of(e.time);
+            crate::hint::prefetch(&self.heads, (k & self.mask) as usize);
+        }
         self.detach(p as u32);
         self.nodes[p].entry = e;
         self.attach(p as u32);
@@ -406,10 +412,12 @@ impl<M: Model> Scheduler<M> for CalendarQueue {
                 self.set(i, e);
             }
             Outcome::Two(i, j) => {
-                let e = earliest(model, i);
-                self.set(i, e);
-                let e = earliest(model, j);
-                self.set(j, e);
+                // Both predictions first (they do not read the queue), so that the two moves
+                // that follow have their buckets' heads on the way.
+                let ei = earliest(model, i);
+                let ej = earliest(model, j);
+                self.set(i, ei);
+                self.set(j, ej);
             }
         }
     }
