@@ -33,6 +33,12 @@ fn run_with<S: Scheduler<Discs<Elastic>>>(s: &System, scheduler: S, collisions: 
     bits(sim.observer)
 }
 
+/// Asserts that `got` carries out `expected`'s collisions, naming the first that differs.
+fn assert_same_prefix(expected: &Record, got: &Record, what: &str) {
+    let first = expected.iter().zip(got).position(|(x, y)| x != y);
+    assert!(first.is_none(), "{what} differs at collision {first:?}");
+}
+
 fn sequences(s: &System, collisions: u64) -> (Record, Record) {
     let mut q = Simulation::new(
         Discs::new(s, Elastic).unwrap(),
@@ -60,11 +66,7 @@ fn sequences(s: &System, collisions: u64) -> (Record, Record) {
 fn assert_identical(s: &System, what: &str) {
     let (q, a) = sequences(s, 10_000);
     assert_eq!(q.len(), 10_000);
-    let first = q.iter().zip(&a).position(|(x, y)| x != y);
-    assert!(
-        first.is_none(),
-        "{what}: sequences differ at collision {first:?}"
-    );
+    assert_same_prefix(&a, &q, &format!("{what}: the cell list"));
     assert_eq!(q, a);
     // The one-event-per-disc queues of edmd-core see the same collisions.
     let e = run_with(s, EarliestEventQueue::new(), 10_000);
@@ -142,10 +144,10 @@ fn crossings_predicted_from_the_kept_pair_give_the_heap_sequence_over_long_runs(
         let heap = run_with(&s, EventHeap::new(), k);
         assert_eq!(heap.len() as u64, k);
         let calendar = run_with(&s, CalendarQueue::new(), k);
-        let first = heap.iter().zip(&calendar).position(|(x, y)| x != y);
-        assert!(
-            first.is_none(),
-            "{boundary:?} φ = {phi}: calendar differs at collision {first:?}"
+        assert_same_prefix(
+            &heap,
+            &calendar,
+            &format!("{boundary:?} φ = {phi}: calendar"),
         );
         assert!(
             run_with(&s, EarliestEventQueue::new(), k) == heap,
@@ -169,10 +171,10 @@ fn the_calendar_look_ahead_of_a_large_box_keeps_the_sequence() {
         let queue = run_with(&s, EarliestEventQueue::new(), k);
         assert_eq!(queue.len() as u64, k);
         let calendar = run_with(&s, CalendarQueue::new(), k);
-        let first = queue.iter().zip(&calendar).position(|(x, y)| x != y);
-        assert!(
-            first.is_none(),
-            "{boundary:?} φ = {phi}: calendar differs at collision {first:?}"
+        assert_same_prefix(
+            &queue,
+            &calendar,
+            &format!("{boundary:?} φ = {phi}: calendar"),
         );
     }
 }
