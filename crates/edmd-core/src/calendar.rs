@@ -216,12 +216,17 @@ impl CalendarQueue {
     }
 
     fn attach(&mut self, p: u32) {
-        let t = self.nodes[p as usize].entry.time;
-        if t == f64::INFINITY {
+        let k = self.index_of(self.nodes[p as usize].entry.time);
+        self.attach_at(p, k);
+    }
+
+    /// [`CalendarQueue::attach`] with the bucket index of the entry's time already computed.
+    fn attach_at(&mut self, p: u32, k: u64) {
+        if self.nodes[p as usize].entry.time == f64::INFINITY {
             self.nodes[p as usize].place = NOWHERE;
             return;
         }
-        let k = self.index_of(t).max(self.bucket);
+        let k = k.max(self.bucket);
         if k == self.bucket {
             self.nodes[p as usize].place = CURRENT;
             self.heap_push(p);
@@ -241,13 +246,13 @@ impl CalendarQueue {
     fn set(&mut self, p: usize, e: Event) {
         // In a large system the new bucket's head is a miss: asked for first, it overlaps the
         // misses of the removal instead of following them.
+        let k = self.index_of(e.time);
         if self.ahead != 0 {
-            let k = self.index_of(e.time);
             crate::hint::prefetch(&self.heads, (k & self.mask) as usize);
         }
         self.detach(p as u32);
         self.nodes[p].entry = e;
-        self.attach(p as u32);
+        self.attach_at(p as u32, k);
     }
 
     /// Moves overflow entries that the ring now covers into their buckets.
