@@ -16,7 +16,7 @@
 use crate::geometry::{Boundary, Domain, Vec2, WALL_NAMES};
 use crate::grid::{AxisMode, Grid, Link, Near, NONE};
 use crate::system::System;
-use edmd_core::kinematics::{contact_time, later, normal_kick};
+use edmd_core::kinematics::{contact_time, later, normal_kick, Approach};
 use edmd_core::runner::Engine;
 use edmd_core::{
     CollisionRule, Event, EventKind, Model, Observer, Outcome, PairCollision, Particle, Result,
@@ -450,6 +450,10 @@ impl<R: CollisionRule> Discs<R> {
     ) {
         let me = self.discs[i];
         let sigma = self.sigma;
+        // The pairs that meet (about 2 of the ~7 candidates at φ = 0.6), reported in the
+        // order met after the walk, or whenever the buffer fills.
+        let mut met = [(0.0, Approach::default(), 0u32); 8];
+        let mut m = 0;
         // Each row's heads lie together; asking for all rows first lets their misses overlap
         // in a large box (the walk would wait for one row's lists before reading the next).
         for &(cy, _) in ys {
@@ -460,7 +464,6 @@ impl<R: CollisionRule> Discs<R> {
                 let mut j = self.grid.head[self.grid.join([cx, cy]) as usize];
                 // NONE (u32::MAX) is past the end: the bounds check ends the list.
                 while let Some(other) = self.discs.get(j as usize) {
-                    let ju = j as usize;
                     // Disc `i` itself is not skipped: it meets itself in its own cell, with
                     // shift 0, at separation and relative velocity exactly 0, which is no
                     // approach (`b = 0`), so it is never reported. A compare per candidate
@@ -476,11 +479,31 @@ impl<R: CollisionRule> Discs<R> {
                     let t0 = later(me.t, other.t);
                     let d = (other.position_at(t0) - me.position_at(t0)) + Vec2::new(sx, sy);
                     let u = other.v - me.v;
-                    if let Some(dt) = contact_time(d, u, sigma) {
-                        f(t0 + dt, i.min(ju), i.max(ju));
+                    // Whether a pair approaches and meets is a coin toss (about half the
+                    // candidates recede, half of the rest pass by): it moves the cursor instead
+                    // of being a branch, and only the pairs that meet take the root.
+                    let a = Approach::new(d, u, sigma);
+                    met[m] = (t0, a, j);
+                    m += usize::from(a.meets());
+                    if m == met.len() {
+                        Self::report(i, &met, f);
+                        m = 0;
                     }
                     j = other.link;
                 }
+            }
+        }
+        Self::report(i, &met[..m], f);
+    }
+
+    /// Calls `f(time, lo, hi)` for the pairs of disc `i` that [`Discs::for_each_contact`] found
+    /// to meet, with [`contact_time`]'s bits.
+    #[inline]
+    fn report<F: FnMut(f64, usize, usize)>(i: usize, met: &[(f64, Approach, u32)], f: &mut F) {
+        for &(t0, a, j) in met {
+            if let Some(dt) = a.time() {
+                let ju = j as usize;
+                f(t0 + dt, i.min(ju), i.max(ju));
             }
         }
     }

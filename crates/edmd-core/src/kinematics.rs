@@ -46,21 +46,75 @@ pub fn later(a: f64, b: f64) -> f64 {
 /// ```
 #[inline]
 pub fn contact_time<V: Vector>(d: V, u: V, sigma: f64) -> Option<f64> {
-    let b = d.dot(&u);
-    if b >= 0.0 {
-        return None;
+    Approach::new(d, u, sigma).time()
+}
+
+/// The quantities of [`contact_time`]'s quadratic for one pair, split from its root so that a
+/// prediction loop can sort out the pairs that meet without a branch per pair and take the
+/// square root and the division only for those ([`Approach::meets`], then
+/// [`Approach::time`]). [`contact_time`] is `Approach::new(d, u, sigma).time()`, so both
+/// paths give the same bits.
+///
+/// ```
+/// use edmd_core::kinematics::{contact_time, Approach};
+/// use nalgebra::Vector2;
+/// let (d, u) = (Vector2::new(4.0, 0.0), Vector2::new(-2.0, 0.0));
+/// let a = Approach::new(d, u, 2.0);
+/// assert!(a.meets());
+/// assert_eq!(a.time(), contact_time(d, u, 2.0));
+/// // Receding: it does not meet, and has no time.
+/// let r = Approach::new(d, -u, 2.0);
+/// assert!(!r.meets());
+/// assert_eq!(r.time(), None);
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Approach {
+    /// `d·u`: negative while the pair closes in.
+    pub b: f64,
+    /// `d·d − σ²`: positive while the pair is apart.
+    pub c: f64,
+    /// `b² − (u·u) c`: negative for a pair that passes by.
+    pub disc: f64,
+}
+
+impl Approach {
+    /// The quadratic of a pair with separation `d` (from i to j) and relative velocity `u`.
+    #[inline]
+    pub fn new<V: Vector>(d: V, u: V, sigma: f64) -> Self {
+        let b = d.dot(&u);
+        let c = d.norm_squared() - sigma * sigma;
+        let disc = b * b - u.norm_squared() * c;
+        Self { b, c, disc }
     }
-    let c = d.norm_squared() - sigma * sigma;
-    if c <= 0.0 {
-        return Some(0.0);
+
+    /// Whether [`Approach::time`] can be `Some`: the pair closes in and then touches (or
+    /// already overlaps). Evaluated without branches (`&` and `|` of the three compares), so a
+    /// loop can keep or drop a candidate by moving a cursor. A `false` always means `None`
+    /// (NaN included); a `true` can still give `None` when the time overflows or is NaN.
+    #[inline]
+    // `!(b >= 0)` and not `b < 0`: a NaN `b` must not be dropped here, as `time` (the test
+    // `b >= 0` fails for NaN) goes on with it.
+    #[allow(clippy::neg_cmp_op_on_partial_ord)]
+    pub fn meets(&self) -> bool {
+        !(self.b >= 0.0) & ((self.c <= 0.0) | (self.disc >= 0.0))
     }
-    let a = u.norm_squared();
-    let disc = b * b - a * c;
-    if disc < 0.0 {
-        return None;
+
+    /// The time to contact, as [`contact_time`] defines it.
+    #[inline]
+    pub fn time(&self) -> Option<f64> {
+        let Self { b, c, disc } = *self;
+        if b >= 0.0 {
+            return None;
+        }
+        if c <= 0.0 {
+            return Some(0.0);
+        }
+        if disc < 0.0 {
+            return None;
+        }
+        // A pair so slow that the time overflows never meets in representable time.
+        Some(c / (-b + disc.sqrt())).filter(|t| t.is_finite())
     }
-    // A pair so slow that the time overflows never meets in representable time.
-    Some(c / (-b + disc.sqrt())).filter(|t| t.is_finite())
 }
 
 /// Time after which a gap `gap` (surface to surface, along a line) closes at speed `closing`
@@ -96,4 +150,80 @@ pub fn line_collision(vi: f64, vj: f64, e: f64) -> (f64, f64) {
     let a = 1.0 - e;
     let b = 1.0 + e;
     (0.5 * (a * vi + b * vj), 0.5 * (a * vj + b * vi))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::Vector2;
+
+    /// The contact time written in one piece, with its early returns (as it was before the
+    /// split into [`Approach`]): the split must give the same bits.
+    fn in_one_piece(d: Vector2<f64>, u: Vector2<f64>, sigma: f64) -> Option<f64> {
+        let b = d.dot(&u);
+        if b >= 0.0 {
+            return None;
+        }
+        let c = d.norm_squared() - sigma * sigma;
+        if c <= 0.0 {
+            return Some(0.0);
+        }
+        let disc = b * b - u.norm_squared() * c;
+        if disc < 0.0 {
+            return None;
+        }
+        Some(c / (-b + disc.sqrt())).filter(|t| t.is_finite())
+    }
+
+    /// The 2D walk drops every candidate whose [`Approach::meets`] is false without asking
+    /// for its time, so "does not meet" must mean "no contact" everywhere: receding, grazing,
+    /// passing by, overlapped, at rest, at zero separation, and with NaN or infinite parts.
+    #[test]
+    fn a_pair_that_does_not_meet_has_no_contact_time_and_the_split_keeps_the_bits() {
+        let values = [
+            0.0,
+            -0.0,
+            1e-300,
+            -1e-300,
+            0.5,
+            -0.5,
+            1.0,
+            -1.0,
+            1.999_999_999_999_999_8,
+            2.0,
+            -2.0,
+            3.0,
+            -7.25,
+            1e154,
+            -1e200,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NAN,
+        ];
+        let (mut met, mut checked) = (0, 0);
+        for &dx in &values {
+            for &dy in &values[..10] {
+                for &ux in &values {
+                    for &uy in &values[..10] {
+                        let (d, u) = (Vector2::new(dx, dy), Vector2::new(ux, uy));
+                        let a = Approach::new(d, u, 2.0);
+                        let t = contact_time(d, u, 2.0);
+                        let whole = in_one_piece(d, u, 2.0);
+                        assert_eq!(t.map(f64::to_bits), whole.map(f64::to_bits), "{d:?} {u:?}");
+                        if a.meets() {
+                            met += 1;
+                        } else {
+                            assert_eq!(
+                                t, None,
+                                "d = {d:?}, u = {u:?} does not meet yet has a time"
+                            );
+                        }
+                        checked += 1;
+                    }
+                }
+            }
+        }
+        // Both branches of the filter were exercised.
+        assert!(met > 0 && met < checked, "{met} of {checked} met");
+    }
 }
