@@ -12,6 +12,7 @@
 use crate::event::Event;
 use crate::model::{Model, Outcome};
 use crate::scheduler::{earliest, Scheduler};
+use std::hint::select_unpredictable;
 
 const NONE: u32 = u32::MAX;
 
@@ -87,6 +88,12 @@ impl CalendarQueue {
 
     // ---- intrusive lists (ring buckets and the overflow) ----
 
+    /// The spare node after the particles' (its links absorb the writes of list ends).
+    #[inline]
+    fn spare(&self) -> u32 {
+        (self.nodes.len() - 1) as u32
+    }
+
     #[inline]
     fn push_list(&mut self, head: ListHead, p: u32) {
         let h = match head {
@@ -96,9 +103,10 @@ impl CalendarQueue {
         let node = &mut self.nodes[p as usize];
         node.next = h;
         node.prev = NONE;
-        if h != NONE {
-            self.nodes[h as usize].prev = p;
-        }
+        // Whether the bucket was empty is a coin toss (about one entry a bucket): the link is
+        // written either way, to the spare node at the end when there is no old head.
+        let spare = self.spare();
+        self.nodes[select_unpredictable(h != NONE, h, spare) as usize].prev = p;
         match head {
             ListHead::Ring(slot) => self.heads[slot] = p,
             ListHead::Overflow => self.overflow = p,
@@ -116,9 +124,9 @@ impl CalendarQueue {
                 ListHead::Overflow => self.overflow = n,
             }
         }
-        if n != NONE {
-            self.nodes[n as usize].prev = pr;
-        }
+        // As in `push_list`: the spare node takes the write when `p` was the last.
+        let spare = self.spare();
+        self.nodes[select_unpredictable(n != NONE, n, spare) as usize].prev = pr;
     }
 
     // ---- the current bucket: an indexed binary heap ----
@@ -348,8 +356,7 @@ impl<M: Model> Scheduler<M> for CalendarQueue {
             entry: earliest(model, p),
             ..EMPTY_NODE
         }));
-        let finite: Vec<f64> = self
-            .nodes
+        let finite: Vec<f64> = self.nodes[..n]
             .iter()
             .map(|node| node.entry.time)
             .filter(|t| t.is_finite())
@@ -382,6 +389,7 @@ impl<M: Model> Scheduler<M> for CalendarQueue {
         self.overflow_min = u64::MAX;
         self.in_ring = 0;
         self.ahead = model.look_ahead();
+        self.nodes.push(EMPTY_NODE);
         for p in 0..n as u32 {
             self.attach(p);
         }
@@ -428,7 +436,7 @@ impl<M: Model> Scheduler<M> for CalendarQueue {
     }
 
     fn pending(&self) -> usize {
-        self.nodes.len()
+        self.nodes.len().saturating_sub(1)
     }
 
     fn name(&self) -> &'static str {
