@@ -12,7 +12,6 @@
 use crate::event::Event;
 use crate::model::{Model, Outcome};
 use crate::scheduler::{earliest, Scheduler};
-use std::hint::select_unpredictable;
 
 const NONE: u32 = u32::MAX;
 
@@ -106,7 +105,8 @@ impl CalendarQueue {
         // Whether the bucket was empty is a coin toss (about one entry a bucket): the link is
         // written either way, to the spare node at the end when there is no old head.
         let spare = self.spare();
-        self.nodes[select_unpredictable(h != NONE, h, spare) as usize].prev = p;
+        let back = if h != NONE { h } else { spare };
+        self.nodes[back as usize].prev = p;
         match head {
             ListHead::Ring(slot) => self.heads[slot] = p,
             ListHead::Overflow => self.overflow = p,
@@ -126,7 +126,8 @@ impl CalendarQueue {
         }
         // As in `push_list`: the spare node takes the write when `p` was the last.
         let spare = self.spare();
-        self.nodes[select_unpredictable(n != NONE, n, spare) as usize].prev = pr;
+        let back = if n != NONE { n } else { spare };
+        self.nodes[back as usize].prev = pr;
     }
 
     // ---- the current bucket: an indexed binary heap ----
