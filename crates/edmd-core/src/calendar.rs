@@ -353,6 +353,9 @@ impl<M: Model> Scheduler<M> for CalendarQueue {
     fn rebuild(&mut self, model: &M) {
         let n = model.len();
         self.nodes.clear();
+        // The particles' nodes and the spare in one allocation: pushing the spare onto an
+        // exactly sized vector would reallocate, and the peak RSS would hold both copies.
+        self.nodes.reserve_exact(n + 1);
         self.nodes.extend((0..n).map(|p| Node {
             entry: earliest(model, p),
             ..EMPTY_NODE
