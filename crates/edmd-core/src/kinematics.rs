@@ -91,10 +91,10 @@ impl Approach {
     /// already overlaps). Evaluated without branches (`&` and `|` of the three compares), so a
     /// loop can keep or drop a candidate by moving a cursor. A `false` always means `None`
     /// (NaN included); a `true` can still give `None` when the time overflows or is NaN.
-    #[inline]
     // `!(b >= 0)` and not `b < 0`: a NaN `b` must not be dropped here, as `time` (the test
     // `b >= 0` fails for NaN) goes on with it.
     #[allow(clippy::neg_cmp_op_on_partial_ord)]
+    #[inline]
     pub fn meets(&self) -> bool {
         !(self.b >= 0.0) & ((self.c <= 0.0) | (self.disc >= 0.0))
     }
