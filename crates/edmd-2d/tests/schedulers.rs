@@ -97,6 +97,12 @@ fn cell_list_and_all_pairs_give_identical_sequences_in_a_periodic_box() {
         &common::system([Boundary::Periodic; 2], 80, 0.6, 22),
         "periodic φ = 0.6",
     );
+    // Dense enough that a prediction finds more meeting pairs than the walk's buffer holds,
+    // so the buffer is emptied in the middle of a walk (checked: a panic there fails this).
+    assert_identical(
+        &common::system([Boundary::Periodic; 2], 80, 0.8, 23),
+        "periodic φ = 0.8",
+    );
 }
 
 #[test]
