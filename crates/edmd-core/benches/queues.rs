@@ -81,6 +81,12 @@ impl Model for Hold {
     fn kinetic_energy(&self) -> f64 {
         0.0
     }
+    /// Clocks lose no energy: without this the collapse detector's per-particle record (the
+    /// safe default for a model that does not say) would be measured with the queue — at
+    /// N = 10⁵ it halved the calendar's rate.
+    fn dissipative(&self) -> bool {
+        false
+    }
 }
 
 fn group<S: Scheduler<Hold>>(c: &mut Criterion, name: &str, make: fn() -> S) {
