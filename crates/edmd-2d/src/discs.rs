@@ -424,6 +424,16 @@ impl<R: CollisionRule> Discs<R> {
         });
     }
 
+    /// The cells below, at and above disc `i`'s cell, as cell numbers (the middle of each of
+    /// the three rows of its neighbourhood; wrapped numbers off the grid are never read, only
+    /// prefetched or bounds-checked).
+    #[inline]
+    fn rows_around(&self, i: usize) -> [usize; 3] {
+        let nx = self.grid.nx() as usize;
+        let c = self.slots[i].link.cell as usize;
+        [c.wrapping_sub(nx), c, c.wrapping_add(nx)]
+    }
+
     /// The discs an event moves: `i`, and `j` for a pair.
     #[inline]
     fn participants(&self, e: &Event) -> impl Iterator<Item = usize> {
@@ -766,19 +776,15 @@ impl<R: CollisionRule> Model for Discs<R> {
                 }
             }
             2 => {
-                let nx = self.grid.nx() as usize;
                 for p in self.participants(e) {
-                    let c = self.slots[p].link.cell as usize;
-                    for row in [c.wrapping_sub(nx), c, c.wrapping_add(nx)] {
+                    for row in self.rows_around(p) {
                         prefetch(&self.grid.head, row.wrapping_sub(1));
                     }
                 }
             }
             _ => {
-                let nx = self.grid.nx() as usize;
                 for p in self.participants(e) {
-                    let c = self.slots[p].link.cell as usize;
-                    for row in [c.wrapping_sub(nx), c, c.wrapping_add(nx)] {
+                    for row in self.rows_around(p) {
                         for k in row.wrapping_sub(1)..=row.wrapping_add(1) {
                             if let Some(&h) = self.grid.head.get(k) {
                                 prefetch(&self.discs, h as usize);
