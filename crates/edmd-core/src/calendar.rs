@@ -360,6 +360,7 @@ impl<M: Model> Scheduler<M> for CalendarQueue {
             entry: earliest(model, p),
             ..EMPTY_NODE
         }));
+        self.nodes.push(EMPTY_NODE);
         let finite: Vec<f64> = self.nodes[..n]
             .iter()
             .map(|node| node.entry.time)
@@ -393,7 +394,6 @@ impl<M: Model> Scheduler<M> for CalendarQueue {
         self.overflow_min = u64::MAX;
         self.in_ring = 0;
         self.ahead = model.look_ahead();
-        self.nodes.push(EMPTY_NODE);
         for p in 0..n as u32 {
             self.attach(p);
         }
