@@ -15,6 +15,9 @@ use crate::scheduler::{earliest, Scheduler};
 
 const NONE: u32 = u32::MAX;
 
+/// Entries the current bucket's heap has room for without growing (4 KiB).
+const CURRENT_ROOM: usize = 1024;
+
 /// Where a particle's entry is: a ring slot number, or one of these markers (slots are below
 /// 2³¹, so the markers never collide with one).
 type Place = u32;
@@ -361,17 +364,18 @@ impl<M: Model> Scheduler<M> for CalendarQueue {
             ..EMPTY_NODE
         }));
         self.nodes.push(EMPTY_NODE);
-        let finite: Vec<f64> = self.nodes[..n]
-            .iter()
-            .map(|node| node.entry.time)
-            .filter(|t| t.is_finite())
-            .collect();
-        let now = finite.iter().copied().fold(f64::INFINITY, f64::min);
-        let mean = if finite.is_empty() {
-            0.0
-        } else {
-            finite.iter().map(|t| t - now).sum::<f64>() / finite.len() as f64
+        // The earliest finite time and the mean look-ahead from it, without a scratch vector:
+        // a rebuild happens at every time-origin move, inside the event loop, which allocates
+        // nothing.
+        let times = || {
+            self.nodes[..n]
+                .iter()
+                .map(|node| node.entry.time)
+                .filter(|t| t.is_finite())
         };
+        let now = times().fold(f64::INFINITY, f64::min);
+        let (sum, count) = times().fold((0.0, 0usize), |(s, k), t| (s + (t - now), k + 1));
+        let mean = if count == 0 { 0.0 } else { sum / count as f64 };
         // About one entry per bucket where events are dense; the ring spans ~2× the mean
         // look-ahead of the entries. Measured with callgrind (instructions per collision,
         // width in units of mean look-ahead / N): 1D chain N = 10⁵: 0.25 → 830, 0.5 → 814,
@@ -388,8 +392,12 @@ impl<M: Model> Scheduler<M> for CalendarQueue {
         self.inv_width = 1.0 / width;
         self.bucket = 0;
         self.mask = buckets as u64 - 1;
-        self.heads = vec![NONE; buckets];
+        self.heads.clear();
+        self.heads.resize(buckets, NONE);
         self.current.clear();
+        // The current bucket holds about one entry; room for many more up front keeps the
+        // event loop from growing it when one bucket happens to gather a crowd.
+        self.current.reserve(CURRENT_ROOM.min(n));
         self.overflow = NONE;
         self.overflow_min = u64::MAX;
         self.in_ring = 0;

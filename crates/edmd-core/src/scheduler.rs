@@ -261,14 +261,18 @@ impl EarliestEventQueue {
 impl<M: Model> Scheduler<M> for EarliestEventQueue {
     fn rebuild(&mut self, model: &M) {
         let n = model.len();
-        self.entry = (0..n).map(|p| earliest(model, p)).collect();
-        self.heap = (0..n)
-            .map(|p| Slot {
-                time: self.entry[p].time,
+        // Refilled in place: a rebuild happens at every time-origin move, inside the event
+        // loop, which allocates nothing.
+        self.entry.clear();
+        self.entry.extend((0..n).map(|p| earliest(model, p)));
+        self.heap.clear();
+        self.heap
+            .extend(self.entry.iter().enumerate().map(|(p, e)| Slot {
+                time: e.time,
                 p: p as u32,
-            })
-            .collect();
-        self.pos = (0..n as u32).collect();
+            }));
+        self.pos.clear();
+        self.pos.extend(0..n as u32);
         for k in (0..n.div_ceil(ARITY)).rev() {
             self.sift_down(k);
         }
