@@ -6,8 +6,8 @@ mod common;
 use common::{constant, OPEN, WALLS};
 use edmd_1d::{Chain, Scene};
 use edmd_core::{
-    AllPairs, CalendarQueue, Constant, EarliestEventQueue, Elastic, EventHeap, EventRecord, Model,
-    Scheduler, Simulation, Stop,
+    AllPairs, CalendarQueue, Constant, EarliestEventQueue, Elastic, Event, EventHeap, EventRecord,
+    Model, Scheduler, Simulation, Stop,
 };
 
 #[test]
@@ -181,25 +181,10 @@ fn priority_queues_and_all_pairs_scan_give_identical_event_sequences() {
 fn a_beads_earliest_event_is_the_minimum_of_its_predictions() {
     let check = |chain: &Chain<Constant>, what: &str| {
         for i in 0..chain.len() {
-            let fast = chain.earliest(i);
-            let reference = edmd_core::model::earliest_predicted(chain, i);
+            let key = |e: Event| (e.time.to_bits(), e.i, e.j, e.kind, e.count_i, e.count_j);
             assert_eq!(
-                (
-                    fast.time.to_bits(),
-                    fast.i,
-                    fast.j,
-                    fast.kind,
-                    fast.count_i,
-                    fast.count_j
-                ),
-                (
-                    reference.time.to_bits(),
-                    reference.i,
-                    reference.j,
-                    reference.kind,
-                    reference.count_i,
-                    reference.count_j
-                ),
+                key(chain.earliest(i)),
+                key(edmd_core::model::earliest_predicted(chain, i)),
                 "{what}: bead {i}"
             );
         }
