@@ -82,7 +82,9 @@ fn a_dense_periodic_disc_fluid_runs_without_allocating_under_both_queues() {
             "generate": {"count": 1000, "positions": "hexagonal", "velocities": {"maxwell": {"temperature": 1}}},
             "seed": 3, "stop": {"collisions": 1}}"#,
     );
-    let discs = p.discs(Elastic).unwrap();
+    // Stored in cell order at every rebase (the default from 2·10⁴ discs up): the renumbering
+    // works in place too.
+    let discs = p.discs(Elastic).unwrap().with_renumbering(true);
     let k0 = discs.kinetic_energy();
     // Rebases every 5 000 events, so that the timed stretch moves the time origin several
     // times (the default is every 2²⁰ events at this size).
@@ -113,7 +115,10 @@ fn an_inelastic_walled_disc_gas_with_collapse_detection_runs_without_allocating(
             "seed": 5, "stop": {"collisions": 1}}"#,
     );
     let e = Restitution::new("e", 0.9).unwrap();
-    let discs = p.discs(Constant { pair: e, wall: e }).unwrap();
+    let discs = p
+        .discs(Constant { pair: e, wall: e })
+        .unwrap()
+        .with_renumbering(true);
     assert!(discs.dissipative());
     let k0 = discs.kinetic_energy();
     let mut sim = Simulation::new(discs, CalendarQueue::new(), Tally::new(k0, 4), 0.0)

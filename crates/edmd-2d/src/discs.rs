@@ -12,11 +12,21 @@
 //!   exactly, not `ncells · side`) and is moved to the other edge: the stored state changes, so
 //!   the counter is incremented and every event of the disc is predicted anew. Wraps keep every
 //!   centre in [0, L], which is what lets the all-pairs scan try only the images −L, 0, +L.
+//!
+//! ## Storage order
+//! From [`RENUMBER_FROM`] discs up the model stores its discs cell by cell (row by row of
+//! cells, [`Model::renumber`]) when it is built and again at every move of the time origin, so
+//! that a prediction reads a few runs of memory however far the discs have wandered (measured
+//! at 10⁶ discs, φ = 0.6: a shuffled store costs ~27 % more a collision than the lattice
+//! order, and cell order is ~7 % faster than the lattice's). Indices in events and in
+//! [`Discs::discs`] are storage indices; observers, outputs and restarts name discs by their
+//! id, the index in the [`System`] they came from ([`Discs::ids`]).
 
 use crate::geometry::{Boundary, Domain, Vec2, WALL_NAMES};
 use crate::grid::{AxisMode, Grid, Link, Near, NONE};
 use crate::system::System;
 use edmd_core::kinematics::{contact_time, later, normal_kick, Approach};
+use edmd_core::model::permute_by_swaps;
 use edmd_core::runner::Engine;
 use edmd_core::{
     CollisionRule, Event, EventKind, Model, Observer, Outcome, PairCollision, Particle, Result,
@@ -46,7 +56,17 @@ pub struct Discs<R> {
     /// Per axis: lowest and highest centre coordinate between walls (R, L − R).
     range: [(f64, f64); 2],
     rule: R,
+    /// The id (input index) of the disc stored at each place.
+    ids: Vec<u32>,
+    /// Scratch for [`Model::renumber`], kept so that renumbering allocates nothing; empty
+    /// when the model does not renumber.
+    order: Vec<u32>,
 }
+
+/// From this many discs up the model stores its discs in cell order (see the module docs):
+/// the size from which the state outgrows a core's cache ([`edmd_core::model::LOOK_AHEAD_FROM`]).
+/// [`Discs::with_renumbering`] overrides it.
+pub const RENUMBER_FROM: usize = edmd_core::model::LOOK_AHEAD_FROM;
 
 /// What a disc keeps besides its state: its place in the cell list and its kept pair. A
 /// prediction reads the one (the disc's cell) and writes the other, so they share a 32-byte
@@ -193,7 +213,7 @@ impl<R: CollisionRule> Discs<R> {
             grid.insert(&mut slots, &mut discs, i as u32, c);
         }
         let range = [0, 1].map(|a| domain.centre_range(a, radius));
-        Self {
+        let model = Self {
             discs,
             slots,
             grid,
@@ -203,16 +223,90 @@ impl<R: CollisionRule> Discs<R> {
             mass: system.mass,
             range,
             rule,
-        }
+            ids: (0..n as u32).collect(),
+            order: Vec::new(),
+        };
+        model.with_renumbering(n >= RENUMBER_FROM)
     }
 
-    /// Restores the collision rule's history (a restart).
-    pub fn with_history(mut self, history: &[f64]) -> Self {
-        self.rule.set_history(history);
+    /// Whether to store the discs in cell order, now and at every move of the time origin
+    /// (default: from [`RENUMBER_FROM`] discs up). Off, storage indices are the ids. Beyond
+    /// 2³¹ discs it stays off.
+    pub fn with_renumbering(mut self, on: bool) -> Self {
+        if on && self.discs.len() < 1 << 31 {
+            self.order.resize(self.discs.len(), 0);
+            self.store_by_cell();
+        } else {
+            self.order = Vec::new();
+        }
         self
     }
 
-    /// The discs (positions at their own clocks).
+    /// Stores the discs cell by cell, row by row of cells, each cell's discs in their list
+    /// order: every per-disc array (and the rule's history) follows by swaps, in place; the
+    /// cell lists are rebuilt (each disc keeps its recorded cell and crossing serial, so the
+    /// events stay the same) and the kept pairs, which name old indices, are dropped.
+    fn store_by_cell(&mut self) {
+        let mut k = 0;
+        for &h in &self.grid.head {
+            let mut j = h;
+            while j != NONE {
+                self.order[k] = j;
+                k += 1;
+                j = self.discs[j as usize].link;
+            }
+        }
+        debug_assert_eq!(k, self.discs.len(), "every disc is in one cell list");
+        let (discs, slots, ids, rule) = (
+            &mut self.discs,
+            &mut self.slots,
+            &mut self.ids,
+            &mut self.rule,
+        );
+        permute_by_swaps(&mut self.order, |a, b| {
+            discs.swap(a, b);
+            slots.swap(a, b);
+            ids.swap(a, b);
+            rule.swap_particles(a, b);
+        });
+        self.grid.head.fill(NONE);
+        for i in (0..self.discs.len()).rev() {
+            let cell = self.slots[i].link.cell;
+            self.grid
+                .insert(&mut self.slots, &mut self.discs, i as u32, cell);
+            self.slots[i].kept.set(NO_RESERVE);
+        }
+    }
+
+    /// The id (index in the input [`System`]) of the disc stored at each place of
+    /// [`Discs::discs`].
+    pub fn ids(&self) -> &[u32] {
+        &self.ids
+    }
+
+    /// `f` of every disc, in id order (the input's order), whatever the storage order.
+    pub fn in_id_order<T>(&self, mut f: impl FnMut(&Disc) -> T) -> Vec<T> {
+        let mut at = vec![0u32; self.ids.len()];
+        for (k, &id) in self.ids.iter().enumerate() {
+            at[id as usize] = k as u32;
+        }
+        at.iter().map(|&k| f(&self.discs[k as usize])).collect()
+    }
+
+    /// Restores the collision rule's history (a restart), given in id order.
+    pub fn with_history(mut self, history: &[f64]) -> Self {
+        if history.len() == self.ids.len() {
+            let stored: Vec<f64> = self.ids.iter().map(|&id| history[id as usize]).collect();
+            self.rule.set_history(&stored);
+        } else {
+            self.rule.set_history(history);
+        }
+        self
+    }
+
+    /// The discs (positions at their own clocks), in storage order: disc `k` here is the
+    /// input's disc [`Discs::ids`]`[k]` (the same unless the model renumbers, see the module
+    /// docs; [`Discs::in_id_order`] gives the input's order).
     pub fn discs(&self) -> &[Disc] {
         &self.discs
     }
@@ -237,7 +331,7 @@ impl<R: CollisionRule> Discs<R> {
         &self.rule
     }
 
-    /// Position of disc `i` at time `t` (current origin).
+    /// Position of the disc stored at `i` (see [`Discs::discs`]) at time `t` (current origin).
     #[inline]
     pub fn position(&self, i: usize, t: f64) -> Vec2 {
         self.discs[i].position_at(t)
@@ -254,16 +348,19 @@ impl<R: CollisionRule> Discs<R> {
         [self.grid.axes[0].n, self.grid.axes[1].n]
     }
 
-    /// Bytes the model holds on the heap (discs, cell links, kept pairs, cell heads), for memory
-    /// accounting.
+    /// Bytes the model holds on the heap (discs, cell links, kept pairs, ids, the renumbering's
+    /// scratch, cell heads), for memory accounting.
     pub fn memory_bytes(&self) -> usize {
         self.discs.capacity() * std::mem::size_of::<Disc>()
             + self.slots.capacity() * std::mem::size_of::<Slot>()
-            + self.grid.head.capacity() * std::mem::size_of::<u32>()
+            + (self.grid.head.capacity() + self.ids.capacity() + self.order.capacity())
+                * std::mem::size_of::<u32>()
     }
 
-    /// Bytes per disc of the per-disc data (disc state, cell link, kept pair).
-    pub const BYTES_PER_DISC: usize = std::mem::size_of::<Disc>() + std::mem::size_of::<Slot>();
+    /// Bytes per disc of the per-disc data (disc state, cell link, kept pair, id, and the
+    /// renumbering's scratch).
+    pub const BYTES_PER_DISC: usize =
+        std::mem::size_of::<Disc>() + std::mem::size_of::<Slot>() + 2 * std::mem::size_of::<u32>();
 
     /// The displacement from disc `i` to disc `j` at time `t`, nearest image.
     pub fn separation(&self, i: usize, j: usize, t: f64) -> Vec2 {
@@ -678,10 +775,12 @@ impl<R: CollisionRule> Discs<R> {
         }
         self.discs[i].count = self.discs[i].count.wrapping_add(1);
         self.discs[j].count = self.discs[j].count.wrapping_add(1);
+        // Observers name discs by id, lower first (the virial is symmetric).
+        let (a, b) = (self.ids[i] as usize, self.ids[j] as usize);
         obs.pair(&PairCollision {
             time: t,
-            i,
-            j,
+            i: a.min(b),
+            j: a.max(b),
             virial,
             impulse,
             energy_change,
@@ -707,7 +806,7 @@ impl<R: CollisionRule> Discs<R> {
         d.count = d.count.wrapping_add(1);
         obs.wall(&WallCollision {
             time: t,
-            i,
+            i: self.ids[i] as usize,
             wall,
             virial,
             impulse,
@@ -962,6 +1061,20 @@ impl<R: CollisionRule> Model for Discs<R> {
     fn kinetic_energy(&self) -> f64 {
         0.5 * self.mass * self.discs.iter().map(|d| d.v.norm_squared()).sum::<f64>()
     }
+
+    fn renumber(&mut self) -> bool {
+        if self.order.is_empty() {
+            return false;
+        }
+        self.store_by_cell();
+        true
+    }
+
+    #[inline]
+    fn id(&self, i: usize) -> usize {
+        self.ids[i] as usize
+    }
+
     fn dissipative(&self) -> bool {
         !self.rule.is_elastic()
     }
@@ -974,10 +1087,18 @@ impl<R: CollisionRule> Engine for Discs<R> {
     /// bit-identical continuation needs.
     fn state(&self, _now: f64) -> edmd_core::runner::EngineState {
         edmd_core::runner::EngineState {
-            positions: Value::Array(self.discs.iter().map(|d| json!([d.r.x, d.r.y])).collect()),
+            positions: Value::Array(self.in_id_order(|d| json!([d.r.x, d.r.y]))),
             velocities: self.velocities_json(),
-            clocks: self.discs.iter().map(|d| d.t).collect(),
-            history: self.rule.history().map(<[f64]>::to_vec),
+            clocks: self.in_id_order(|d| d.t),
+            history: self.rule.history().map(|h| {
+                let mut by_id = h.to_vec();
+                for (k, &id) in self.ids.iter().enumerate() {
+                    if let (Some(out), Some(&x)) = (by_id.get_mut(id as usize), h.get(k)) {
+                        *out = x;
+                    }
+                }
+                by_id
+            }),
         }
     }
 
@@ -986,19 +1107,14 @@ impl<R: CollisionRule> Engine for Discs<R> {
     }
 
     fn positions_json(&self, t: f64) -> Value {
-        Value::Array(
-            self.discs
-                .iter()
-                .map(|d| {
-                    let r = d.position_at(t);
-                    json!([r.x, r.y])
-                })
-                .collect(),
-        )
+        Value::Array(self.in_id_order(|d| {
+            let r = d.position_at(t);
+            json!([r.x, r.y])
+        }))
     }
 
     fn velocities_json(&self) -> Value {
-        Value::Array(self.discs.iter().map(|d| json!([d.v.x, d.v.y])).collect())
+        Value::Array(self.in_id_order(|d| json!([d.v.x, d.v.y])))
     }
 
     fn frame(&self, t: f64, f: &mut edmd_core::output::Frame) {
@@ -1006,12 +1122,13 @@ impl<R: CollisionRule> Engine for Discs<R> {
         f.dimension = 2;
         f.positions.clear();
         f.velocities.clear();
-        f.positions.extend(self.discs.iter().map(|d| {
+        f.positions.resize(n, [0.0; 3]);
+        f.velocities.resize(n, [0.0; 3]);
+        for (d, &id) in self.discs.iter().zip(&self.ids) {
             let r = self.domain.wrap(d.position_at(t));
-            [r.x, r.y, 0.0]
-        }));
-        f.velocities
-            .extend(self.discs.iter().map(|d| [d.v.x, d.v.y, 0.0]));
+            f.positions[id as usize] = [r.x, r.y, 0.0];
+            f.velocities[id as usize] = [d.v.x, d.v.y, 0.0];
+        }
         f.radii.clear();
         f.radii.resize(n, self.radius);
         f.box_lengths = [self.domain.size[0], self.domain.size[1], 1.0];

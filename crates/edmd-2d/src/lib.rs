@@ -45,7 +45,7 @@ mod render;
 pub mod scene;
 mod system;
 
-pub use discs::{Disc, Discs};
+pub use discs::{Disc, Discs, RENUMBER_FROM};
 pub use geometry::{Boundary, Domain, Vec2, WALL_NAMES};
 pub use render::{png, svg, Format, Snapshot};
 pub use scene::{run_scene, run_scene_with, Prepared, Scene};
@@ -60,10 +60,8 @@ impl<R: CollisionRule> Discs<R> {
         Snapshot {
             domain: *self.domain(),
             radius: self.radius(),
-            positions: (0..self.discs().len())
-                .map(|i| self.domain().wrap(self.position(i, t)))
-                .collect(),
-            velocities: self.discs().iter().map(|d| d.v).collect(),
+            positions: self.in_id_order(|d| self.domain().wrap(d.position_at(t))),
+            velocities: self.in_id_order(|d| d.v),
         }
     }
 }

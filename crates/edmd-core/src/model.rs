@@ -117,6 +117,25 @@ pub trait Model {
     #[inline]
     fn prefetch(&self, _event: &Event, _ahead: usize) {}
 
+    /// Stores the particles again in an order that keeps neighbours together in memory, if the
+    /// model does that (a fluid's particles drift away from their storage neighbours over a
+    /// long run, and every prediction then reads scattered memory). The simulation calls it
+    /// when it moves the time origin, right before it rebuilds the queue. Returns whether the
+    /// indices changed: the caller must then drop every index it holds (the simulation restarts
+    /// its collapse detector's per-particle streaks). Events, observers and outputs are
+    /// unaffected: predictions are pure functions of the particles' states, and observers and
+    /// outputs name particles by [`Model::id`]. Default: never.
+    fn renumber(&mut self) -> bool {
+        false
+    }
+
+    /// The stable id of the particle stored at `i`: its index in the input the model was built
+    /// from, by which observers, outputs and restarts name it. Default: `i`.
+    #[inline]
+    fn id(&self, i: usize) -> usize {
+        i
+    }
+
     /// Can a collision lose energy? Only then can collision intervals shrink geometrically
     /// (inelastic collapse), so only then does the event loop keep the collapse detector's
     /// per-particle record (40 bytes a particle and two cache lines an event). An elastic
@@ -160,5 +179,42 @@ pub fn look_ahead_depth(n: usize, depth: usize) -> usize {
         depth
     } else {
         0
+    }
+}
+
+/// Applies the permutation `order` (the particle to store at `k` is the one now at
+/// `order[k]`) by swaps, calling `swap(a, b)` for each, so that every per-particle array of a
+/// model (and of its collision rule) follows in place, with no copy: O(N) swaps and no
+/// allocation. The top bit of each entry marks it done while the cycles are followed, and is
+/// cleared again before returning, so `order` must hold indices below 2³¹.
+///
+/// ```
+/// let mut order = vec![2, 0, 3, 1];
+/// let mut data = vec!['a', 'b', 'c', 'd'];
+/// edmd_core::model::permute_by_swaps(&mut order, |a, b| data.swap(a, b));
+/// assert_eq!(data, ['c', 'a', 'd', 'b']);
+/// assert_eq!(order, [2, 0, 3, 1]);
+/// ```
+pub fn permute_by_swaps<F: FnMut(usize, usize)>(order: &mut [u32], mut swap: F) {
+    const DONE: u32 = 1 << 31;
+    for start in 0..order.len() {
+        if order[start] & DONE != 0 {
+            continue;
+        }
+        // The cycle start → order[start] → …: each step fills slot `k` from the slot its
+        // particle now sits in, which then holds the cycle's first particle until the end.
+        let mut k = start;
+        loop {
+            let from = (order[k] & !DONE) as usize;
+            order[k] |= DONE;
+            if from == start {
+                break;
+            }
+            swap(k, from);
+            k = from;
+        }
+    }
+    for o in order.iter_mut() {
+        *o &= !DONE;
     }
 }

@@ -55,6 +55,10 @@ pub trait CollisionRule {
     /// Restores the history written by [`CollisionRule::history`] (a restart). Rules without
     /// history ignore it.
     fn set_history(&mut self, _history: &[f64]) {}
+    /// Particles `a` and `b` trade places in the model's storage (a model renumbering its
+    /// particles for memory locality, [`crate::Model::renumber`]): a rule with per-particle
+    /// history swaps their entries. Rules without history ignore it.
+    fn swap_particles(&mut self, _a: usize, _b: usize) {}
 }
 
 /// Every collision elastic. Zero-sized: costs nothing.
@@ -169,6 +173,9 @@ impl CollisionRule for TcModel {
         for (l, &h) in self.last.iter_mut().zip(history) {
             *l = h;
         }
+    }
+    fn swap_particles(&mut self, a: usize, b: usize) {
+        self.last.swap(a, b);
     }
     fn rebase(&mut self, shift: f64) {
         for t in &mut self.last {

@@ -156,6 +156,19 @@ struct Streak {
     count: u32,
 }
 
+impl Streak {
+    /// No collision seen yet, at time `now`.
+    fn fresh(now: f64) -> Self {
+        Self {
+            last: f64::NEG_INFINITY,
+            interval: f64::INFINITY,
+            start: now,
+            first: f64::INFINITY,
+            count: 0,
+        }
+    }
+}
+
 /// Consecutive shrinking collision intervals of one particle, ending in an unresolvable one,
 /// that count as a collapse.
 const STREAK: u32 = 6;
@@ -174,16 +187,7 @@ impl CollapseDetector {
             zero_limit: (n64.saturating_mul(n64 + 1) / 2 + n64).clamp(window, 1 << 24),
             recent: [u32::MAX; 64],
             pos: 0,
-            streaks: vec![
-                Streak {
-                    last: f64::NEG_INFINITY,
-                    interval: f64::INFINITY,
-                    start: now,
-                    first: f64::INFINITY,
-                    count: 0,
-                };
-                if per_particle { n } else { 0 }
-            ],
+            streaks: vec![Streak::fresh(now); if per_particle { n } else { 0 }],
         }
     }
 
@@ -258,6 +262,17 @@ impl CollapseDetector {
         }
         tally.sort_by(|a, b| b.1.cmp(&a.1).then(a.0.cmp(&b.0)));
         tally.into_iter().take(8).map(|(p, _)| p as usize).collect()
+    }
+
+    /// The model stored its particles anew (right after a rebase, so the time is 0): the
+    /// per-particle streaks and the recent ring name old indices, so they start over (a streak
+    /// needs [`STREAK`] events to build up again; renumberings are at least one rebase apart).
+    /// The windowed checks go on.
+    fn renumbered(&mut self) {
+        self.recent = [u32::MAX; 64];
+        for s in &mut self.streaks {
+            *s = Streak::fresh(0.0);
+        }
     }
 
     fn rebase(&mut self, shift: f64) {
@@ -428,6 +443,9 @@ impl<M: Model, S: Scheduler<M>, O: Observer> Simulation<M, S, O> {
         self.origin = (s, self.origin.1 + err);
         self.now = 0.0;
         self.since_rebase = 0;
+        if self.model.renumber() {
+            self.detector.renumbered();
+        }
         self.scheduler.rebuild(&self.model);
     }
 
@@ -478,7 +496,12 @@ impl<M: Model, S: Scheduler<M>, O: Observer> Simulation<M, S, O> {
                         time: self.time(),
                         window,
                         span,
-                        particles: self.detector.culprits(),
+                        particles: self
+                            .detector
+                            .culprits()
+                            .into_iter()
+                            .map(|p| self.model.id(p))
+                            .collect(),
                     });
                 }
             }

@@ -49,10 +49,14 @@ fn system(n: usize, phi: f64, seed: u64) -> Result<System, String> {
 /// sqrt(Σ |Δr|² + |Δv|²) at time `t` (nearest image).
 fn distance(a: &Discs<Elastic>, b: &Discs<Elastic>, t: f64) -> f64 {
     let dom = a.domain();
-    (0..a.len())
-        .map(|i| {
-            let dr = dom.minimum_image(b.position(i, t) - a.position(i, t));
-            let dv: Vec2 = b.discs()[i].v - a.discs()[i].v;
+    // By id: the two copies may store their discs in different orders.
+    let state = |m: &Discs<Elastic>| m.in_id_order(|d| (d.position_at(t), d.v));
+    state(a)
+        .iter()
+        .zip(&state(b))
+        .map(|(&(ra, va), &(rb, vb))| {
+            let dr = dom.minimum_image(rb - ra);
+            let dv: Vec2 = vb - va;
             dr.norm_squared() + dv.norm_squared()
         })
         .sum::<f64>()
@@ -110,8 +114,8 @@ fn chaos(
     let nu = 2.0 * eq.counts().pair as f64 / (n as f64 * eq.now());
     eq.rebase();
     let mut s2 = s.clone();
-    s2.positions = (0..n).map(|i| eq.model.position(i, 0.0)).collect();
-    s2.velocities = eq.model.discs().iter().map(|d| d.v).collect();
+    s2.positions = eq.model.in_id_order(|d| d.position_at(0.0));
+    s2.velocities = eq.model.in_id_order(|d| d.v);
     let a = Discs::new(&s2, Elastic).map_err(|e| e.to_string())?;
     let vx0 = s2.velocities[0].x;
     if relative {
