@@ -12,7 +12,7 @@
 
 use crate::plot::{Plot, Series, Style};
 use edmd_1d::Scene as ChainScene;
-use edmd_2d::generate::hexagonal_fluid;
+use edmd_2d::generate::{hexagonal_fluid, shuffled};
 use edmd_2d::Discs;
 use edmd_core::{
     AllPairs, CalendarQueue, EarliestEventQueue, Elastic, EventHeap, Model, Scheduler, Simulation,
@@ -85,6 +85,19 @@ fn jobs(quick: bool) -> Vec<Job> {
     };
     for &n in scan {
         v.push(("2d", "all-pairs", n, 0.6, 5, if quick { 100 } else { 300 }));
+    }
+    // A store shuffled as a long run leaves it, with the default renumbering (cell order) and
+    // without it: what storing the discs by cell is worth where memory binds.
+    let (n_shuffled, eq_shuffled) = if quick { (100_000, 5) } else { (1_000_000, 3) };
+    for system in ["2d-shuffled", "2d-shuffled-kept"] {
+        v.push((
+            system,
+            "calendar",
+            n_shuffled,
+            0.6,
+            eq_shuffled,
+            if quick { 300_000 } else { 2_000_000 },
+        ));
     }
     let k1 = if quick { 2_000_000 } else { 20_000_000 };
     for s in ["queue", "calendar"] {
@@ -206,8 +219,8 @@ pub fn one(args: &[&str]) -> Result<bool, String> {
     let num = |s: &str| s.parse::<f64>().map_err(|e| format!("{s}: {e}"));
     let (n, phi, eq, k) = (num(n)? as usize, num(phi)?, num(eq)? as u64, num(k)? as u64);
     let seconds = match *system {
-        "2d" => {
-            let model = fluid(n, phi, eq)?;
+        "2d" | "2d-shuffled" | "2d-shuffled-kept" => {
+            let model = fluid(n, phi, eq, system)?;
             match *scheduler {
                 "queue" => time(model, EarliestEventQueue::new(), k)?,
                 "calendar" => time(model, CalendarQueue::new(), k)?,
@@ -246,9 +259,17 @@ pub fn one(args: &[&str]) -> Result<bool, String> {
 
 /// An equilibrated periodic hard-disc fluid (radius 1): hexagonal lattice, Maxwell–Boltzmann
 /// velocities, `eq` collisions per disc under the default queue to melt it, clocks rebased.
-fn fluid(n: usize, phi: f64, eq: u64) -> Result<Discs<Elastic>, String> {
-    let system = hexagonal_fluid(n, phi, 1.0, 1.0, 1).map_err(|e| e.to_string())?;
-    let model = Discs::new(&system, Elastic).map_err(|e| e.to_string())?;
+/// `2d-shuffled` lists the discs in a random order first ([`shuffled`], seed 2), as a long run
+/// leaves them, and keeps the default renumbering; `2d-shuffled-kept` also turns it off.
+fn fluid(n: usize, phi: f64, eq: u64, store: &str) -> Result<Discs<Elastic>, String> {
+    let mut system = hexagonal_fluid(n, phi, 1.0, 1.0, 1).map_err(|e| e.to_string())?;
+    if store != "2d" {
+        system = shuffled(system, 2);
+    }
+    let model = Discs::new(&system, Elastic)
+        .map_err(|e| e.to_string())?
+        .with_renumbering(store != "2d-shuffled-kept" && n >= edmd_2d::RENUMBER_FROM);
+    // (The simulations below renumber when they take the model, as any simulation does.)
     drop(system);
     let mut sim = Simulation::new(model, EarliestEventQueue::new(), (), 0.0);
     sim.run(Stop::Collisions(eq * n as u64));

@@ -15,7 +15,8 @@
 //!
 //! ## Storage order
 //! From [`RENUMBER_FROM`] discs up the model stores its discs cell by cell (row by row of
-//! cells, [`Model::renumber`]) when it is built and again at every move of the time origin, so
+//! cells, [`Model::renumber`]) when a simulation takes it and again at every move of the time
+//! origin, so
 //! that a prediction reads a few runs of memory however far the discs have wandered (measured
 //! at 10⁶ discs, φ = 0.6: a shuffled store costs ~27 % more a collision than the lattice
 //! order, and cell order is ~7 % faster than the lattice's). Indices in events and in
@@ -229,13 +230,13 @@ impl<R: CollisionRule> Discs<R> {
         model.with_renumbering(n >= RENUMBER_FROM)
     }
 
-    /// Whether to store the discs in cell order, now and at every move of the time origin
-    /// (default: from [`RENUMBER_FROM`] discs up). Off, storage indices are the ids. Beyond
-    /// 2³¹ discs it stays off.
+    /// Whether [`Model::renumber`] stores the discs in cell order (the simulation asks when
+    /// it builds its queue and at every move of the time origin; default: from
+    /// [`RENUMBER_FROM`] discs up). Off, storage indices stay what they are (the ids, unless
+    /// the model was renumbered before). Beyond 2³¹ discs it stays off.
     pub fn with_renumbering(mut self, on: bool) -> Self {
         if on && self.discs.len() < 1 << 31 {
             self.order.resize(self.discs.len(), 0);
-            self.store_by_cell();
         } else {
             self.order = Vec::new();
         }

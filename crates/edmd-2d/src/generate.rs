@@ -231,6 +231,31 @@ pub fn hexagonal_fluid(
     })
 }
 
+/// The same discs listed in a random order (seeded): the storage order a long run leaves
+/// behind, when the discs have wandered far from their starting neighbours. The benchmarks
+/// use it to measure what storing the discs in cell order ([`crate::Discs::with_renumbering`])
+/// is worth.
+///
+/// ```
+/// let s = edmd_2d::generate::hexagonal_fluid(100, 0.5, 1.0, 1.0, 7).unwrap();
+/// let t = edmd_2d::generate::shuffled(s.clone(), 3);
+/// assert_ne!(s.positions, t.positions);
+/// let mut a: Vec<_> = s.positions.iter().map(|r| (r.x.to_bits(), r.y.to_bits())).collect();
+/// let mut b: Vec<_> = t.positions.iter().map(|r| (r.x.to_bits(), r.y.to_bits())).collect();
+/// a.sort();
+/// b.sort();
+/// assert_eq!(a, b);
+/// ```
+pub fn shuffled(mut system: crate::System, seed: u64) -> crate::System {
+    let mut rng = edmd_core::init::rng(seed);
+    for i in (1..system.positions.len()).rev() {
+        let j = rng.random_range(0..=i);
+        system.positions.swap(i, j);
+        system.velocities.swap(i, j);
+    }
+    system
+}
+
 /// Box sides `[Lx, Ly]` that hold `n` discs at area fraction `phi`. Random placement gets a
 /// square box. A lattice gets the box shape its best-fitting `nx` × `ny` lattice wants (fewest
 /// vacancies, aspect ratio within 1:2 and 2:1), so a hexagonal start reaches φ ≈ 0.89 for a

@@ -135,17 +135,9 @@ fn storing_discs_by_cell_changes_no_collision_of_an_inelastic_gas_between_walls(
 /// without, it is anywhere in the box.
 #[test]
 fn renumbering_puts_discs_that_are_near_in_space_next_to_each_other_in_memory() {
-    let mut s = common::system([Boundary::Periodic; 2], 10_000, 0.5, 73);
+    let s =
+        edmd_2d::generate::shuffled(common::system([Boundary::Periodic; 2], 10_000, 0.5, 73), 5);
     let n = s.positions.len();
-    let mut state: u64 = 5;
-    for i in (1..n).rev() {
-        state = state
-            .wrapping_mul(6_364_136_223_846_793_005)
-            .wrapping_add(1_442_695_040_888_963_407);
-        let j = ((state >> 33) % (i as u64 + 1)) as usize;
-        s.positions.swap(i, j);
-        s.velocities.swap(i, j);
-    }
     let mean_step = |m: &Discs<edmd_core::Elastic>| {
         let d = m.discs();
         d.windows(2)
@@ -154,7 +146,8 @@ fn renumbering_puts_discs_that_are_near_in_space_next_to_each_other_in_memory() 
             / (n - 1) as f64
     };
     let plain = Discs::new(&s, edmd_core::Elastic).unwrap();
-    let sorted = plain.clone().with_renumbering(true);
+    let mut sorted = plain.clone().with_renumbering(true);
+    assert!(sorted.renumber());
     let side = sorted.domain().size[0] / f64::from(sorted.cells()[0]);
     // Along a row of cells, consecutive discs are in the same or the next cell (< 2 sides
     // apart) except at the ends of rows.
@@ -168,19 +161,17 @@ fn renumbering_puts_discs_that_are_near_in_space_next_to_each_other_in_memory() 
         "shuffled: {}",
         mean_step(&plain)
     );
-    // The default from 2·10⁴ discs up, not below (random placement: the input's order is
-    // not the cells').
-    assert!(plain
-        .ids()
-        .iter()
-        .enumerate()
-        .all(|(k, &id)| id as usize == k));
+    // The default from 2·10⁴ discs up, not below; a simulation renumbers when it takes the
+    // model (random placement: the input's order is not the cells').
+    let identity =
+        |m: &Discs<edmd_core::Elastic>| m.ids().iter().enumerate().all(|(k, &id)| id as usize == k);
+    assert!(!plain.clone().renumber());
+    let sim = Simulation::new(plain, CalendarQueue::new(), (), 0.0);
+    assert!(identity(&sim.model));
     let big = common::system([Boundary::Periodic; 2], edmd_2d::RENUMBER_FROM, 0.3, 74);
     let big = Discs::new(&big, edmd_core::Elastic).unwrap();
-    assert!(big
-        .ids()
-        .iter()
-        .enumerate()
-        .any(|(k, &id)| id as usize != k));
-    assert_eq!(big.len(), edmd_2d::RENUMBER_FROM);
+    assert!(identity(&big), "building the model keeps the input's order");
+    let sim = Simulation::new(big, CalendarQueue::new(), (), 0.0);
+    assert!(!identity(&sim.model));
+    assert_eq!(sim.model.len(), edmd_2d::RENUMBER_FROM);
 }

@@ -120,7 +120,8 @@ pub trait Model {
     /// Stores the particles again in an order that keeps neighbours together in memory, if the
     /// model does that (a fluid's particles drift away from their storage neighbours over a
     /// long run, and every prediction then reads scattered memory). The simulation calls it
-    /// when it moves the time origin, right before it rebuilds the queue. Returns whether the
+    /// when it builds its queue ([`crate::Simulation::new`]) and when it moves the time
+    /// origin, right before it rebuilds the queue. Returns whether the
     /// indices changed: the caller must then drop every index it holds (the simulation restarts
     /// its collapse detector's per-particle streaks). Events, observers and outputs are
     /// unaffected: predictions are pure functions of the particles' states, and observers and

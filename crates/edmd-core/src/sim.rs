@@ -313,7 +313,8 @@ impl<M: Model, S: Scheduler<M>, O: Observer> Simulation<M, S, O> {
     /// clocks are on the origin `start` (a fresh model has all clocks at 0). To hand a model on
     /// from an earlier simulation, call [`Simulation::rebase`] on that one first, so that its
     /// clocks are at 0 on the new origin (otherwise the new tallies count the old run's time).
-    pub fn new(model: M, mut scheduler: S, observer: O, start: f64) -> Self {
+    pub fn new(mut model: M, mut scheduler: S, observer: O, start: f64) -> Self {
+        model.renumber();
         scheduler.rebuild(&model);
         let n = model.len();
         Self {
