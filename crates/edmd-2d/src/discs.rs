@@ -21,7 +21,12 @@
 //! at 10⁶ discs, φ = 0.6: a shuffled store costs ~27 % more a collision than the lattice
 //! order, and cell order is ~7 % faster than the lattice's). Indices in events and in
 //! [`Discs::discs`] are storage indices; observers, outputs and restarts name discs by their
-//! id, the index in the [`System`] they came from ([`Discs::ids`]).
+//! id, the index in the [`System`] they came from ([`Discs::ids`]), and sums over all discs
+//! (the kinetic energy) run in id order. A renumbered run has the same collisions, to the
+//! bit, as one that is not (predictions are pure functions of the discs' states; tested),
+//! with one exception of measure zero: events at exactly the same time are taken in the order
+//! of their storage indices, so two such events that share a disc (a simultaneous triple
+//! contact) may be resolved in the other order.
 
 use crate::geometry::{Boundary, Domain, Vec2, WALL_NAMES};
 use crate::grid::{AxisMode, Grid, Link, Near, NONE};
@@ -59,6 +64,9 @@ pub struct Discs<R> {
     rule: R,
     /// The id (input index) of the disc stored at each place.
     ids: Vec<u32>,
+    /// Where the disc of each id is stored (the inverse of `ids`): outputs and sums over all
+    /// discs go in id order, so that their bits do not depend on the storage order.
+    place: Vec<u32>,
     /// Scratch for [`Model::renumber`], kept so that renumbering allocates nothing; empty
     /// when the model does not renumber.
     order: Vec<u32>,
@@ -225,6 +233,7 @@ impl<R: CollisionRule> Discs<R> {
             range,
             rule,
             ids: (0..n as u32).collect(),
+            place: (0..n as u32).collect(),
             order: Vec::new(),
         };
         model.with_renumbering(n >= RENUMBER_FROM)
@@ -270,6 +279,9 @@ impl<R: CollisionRule> Discs<R> {
             ids.swap(a, b);
             rule.swap_particles(a, b);
         });
+        for (k, &id) in self.ids.iter().enumerate() {
+            self.place[id as usize] = k as u32;
+        }
         self.grid.head.fill(NONE);
         for i in (0..self.discs.len()).rev() {
             let cell = self.slots[i].link.cell;
@@ -287,11 +299,10 @@ impl<R: CollisionRule> Discs<R> {
 
     /// `f` of every disc, in id order (the input's order), whatever the storage order.
     pub fn in_id_order<T>(&self, mut f: impl FnMut(&Disc) -> T) -> Vec<T> {
-        let mut at = vec![0u32; self.ids.len()];
-        for (k, &id) in self.ids.iter().enumerate() {
-            at[id as usize] = k as u32;
-        }
-        at.iter().map(|&k| f(&self.discs[k as usize])).collect()
+        self.place
+            .iter()
+            .map(|&k| f(&self.discs[k as usize]))
+            .collect()
     }
 
     /// Restores the collision rule's history (a restart), given in id order.
@@ -354,14 +365,17 @@ impl<R: CollisionRule> Discs<R> {
     pub fn memory_bytes(&self) -> usize {
         self.discs.capacity() * std::mem::size_of::<Disc>()
             + self.slots.capacity() * std::mem::size_of::<Slot>()
-            + (self.grid.head.capacity() + self.ids.capacity() + self.order.capacity())
+            + (self.grid.head.capacity()
+                + self.ids.capacity()
+                + self.place.capacity()
+                + self.order.capacity())
                 * std::mem::size_of::<u32>()
     }
 
-    /// Bytes per disc of the per-disc data (disc state, cell link, kept pair, id, and the
-    /// renumbering's scratch).
+    /// Bytes per disc of the per-disc data (disc state, cell link, kept pair, id and place,
+    /// and the renumbering's scratch).
     pub const BYTES_PER_DISC: usize =
-        std::mem::size_of::<Disc>() + std::mem::size_of::<Slot>() + 2 * std::mem::size_of::<u32>();
+        std::mem::size_of::<Disc>() + std::mem::size_of::<Slot>() + 3 * std::mem::size_of::<u32>();
 
     /// The displacement from disc `i` to disc `j` at time `t`, nearest image.
     pub fn separation(&self, i: usize, j: usize, t: f64) -> Vec2 {
@@ -919,7 +933,7 @@ impl<R: CollisionRule> Model for Discs<R> {
         self.boundary(i, c, sink);
     }
 
-    /// The minimum of [`Model::predict`]'s events, remembering the best pair ([`Reserve`]).
+    /// The minimum of [`Model::predict`]'s events, remembering the best pair (the disc's kept pair, for the crossings that follow).
     fn earliest(&self, i: usize) -> Event {
         let axes = &self.grid.axes;
         let mut best = Event::NEVER;
@@ -943,7 +957,7 @@ impl<R: CollisionRule> Model for Discs<R> {
         best
     }
 
-    /// After a cell crossing: the kept pair ([`Reserve`], if its partner has not collided
+    /// After a cell crossing: the kept pair (see `Reserve`, if its partner has not collided
     /// since) against the pairs with the line of cells the crossing made adjacent, then the
     /// boundary events. Falls back to [`Model::earliest`] when nothing valid was kept.
     fn earliest_regrouped(&self, i: usize) -> Event {
@@ -1059,8 +1073,14 @@ impl<R: CollisionRule> Model for Discs<R> {
         self.rule.rebase(shift);
     }
 
+    /// Summed in id order: the same bits however the discs are stored.
     fn kinetic_energy(&self) -> f64 {
-        0.5 * self.mass * self.discs.iter().map(|d| d.v.norm_squared()).sum::<f64>()
+        0.5 * self.mass
+            * self
+                .place
+                .iter()
+                .map(|&k| self.discs[k as usize].v.norm_squared())
+                .sum::<f64>()
     }
 
     fn renumber(&mut self) -> bool {
@@ -1092,13 +1112,11 @@ impl<R: CollisionRule> Engine for Discs<R> {
             velocities: self.velocities_json(),
             clocks: self.in_id_order(|d| d.t),
             history: self.rule.history().map(|h| {
-                let mut by_id = h.to_vec();
-                for (k, &id) in self.ids.iter().enumerate() {
-                    if let (Some(out), Some(&x)) = (by_id.get_mut(id as usize), h.get(k)) {
-                        *out = x;
-                    }
+                if h.len() == self.place.len() {
+                    self.place.iter().map(|&k| h[k as usize]).collect()
+                } else {
+                    h.to_vec()
                 }
-                by_id
             }),
         }
     }
@@ -1123,12 +1141,11 @@ impl<R: CollisionRule> Engine for Discs<R> {
         f.dimension = 2;
         f.positions.clear();
         f.velocities.clear();
-        f.positions.resize(n, [0.0; 3]);
-        f.velocities.resize(n, [0.0; 3]);
-        for (d, &id) in self.discs.iter().zip(&self.ids) {
+        for &k in &self.place {
+            let d = &self.discs[k as usize];
             let r = self.domain.wrap(d.position_at(t));
-            f.positions[id as usize] = [r.x, r.y, 0.0];
-            f.velocities[id as usize] = [d.v.x, d.v.y, 0.0];
+            f.positions.push([r.x, r.y, 0.0]);
+            f.velocities.push([d.v.x, d.v.y, 0.0]);
         }
         f.radii.clear();
         f.radii.resize(n, self.radius);

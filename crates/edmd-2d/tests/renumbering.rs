@@ -91,6 +91,11 @@ where
         state_by_id(&plain.model) == state_by_id(&sorted.model),
         "{what}: the final states differ"
     );
+    assert_eq!(
+        plain.model.kinetic_energy().to_bits(),
+        sorted.model.kinetic_energy().to_bits(),
+        "{what}: the kinetic energy is summed in id order"
+    );
     use edmd_core::runner::Engine;
     let (a, b) = (plain.model.state(0.0), sorted.model.state(0.0));
     assert_eq!(a.positions, b.positions, "{what}: restart positions");
