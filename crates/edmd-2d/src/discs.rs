@@ -933,7 +933,8 @@ impl<R: CollisionRule> Model for Discs<R> {
         self.boundary(i, c, sink);
     }
 
-    /// The minimum of [`Model::predict`]'s events, remembering the best pair (the disc's kept pair, for the crossings that follow).
+    /// The minimum of [`Model::predict`]'s events, remembering the best pair (the disc's kept
+    /// pair, for the crossings that follow).
     fn earliest(&self, i: usize) -> Event {
         let axes = &self.grid.axes;
         let mut best = Event::NEVER;
