@@ -82,18 +82,31 @@ fn state(v: &Value) -> Value {
 #[test]
 fn a_restart_continues_the_run_bit_for_bit() {
     for scheduler in ["queue", "heap", "calendar", "all-pairs"] {
-        restart_with(TC_SCENE, scheduler);
+        restart_with(TC_SCENE, scheduler, true);
     }
 }
 
 #[test]
 fn a_two_dimensional_restart_continues_the_run_bit_for_bit() {
     for scheduler in ["queue", "heap", "calendar", "all-pairs"] {
-        restart_with(TC_SCENE_2D, scheduler);
+        restart_with(TC_SCENE_2D, scheduler, true);
     }
 }
 
-fn restart_with(text: &str, scheduler: &str) {
+/// From 2·10⁴ discs up the model stores its discs in cell order whenever a simulation takes it,
+/// so the continued run stores them differently from the uninterrupted one (whose order dates
+/// from its start): the events, ids and the TC history must still match to the bit.
+#[test]
+fn a_restart_of_a_gas_stored_in_cell_order_continues_bit_for_bit() {
+    let scene: Value = serde_json::from_str(TC_SCENE_2D).unwrap();
+    let mut scene = scene;
+    scene["box"]["size"] = serde_json::json!([280.0, 280.0]);
+    scene["generate"]["count"] = 20_000.into();
+    scene["generate"]["velocities"]["maxwell"]["temperature"] = 0.0004.into();
+    restart_with(&scene.to_string(), "calendar", false);
+}
+
+fn restart_with(text: &str, scheduler: &str, frames: bool) {
     let dim = if text.contains("\"dimension\": 2") {
         2
     } else {
@@ -104,22 +117,19 @@ fn restart_with(text: &str, scheduler: &str) {
     scene["scheduler"] = scheduler.into();
     std::fs::write(d.join("tc.json"), scene.to_string()).unwrap();
     // A: in one go, with a trajectory (frames must not change the events).
-    ok(&edmd(
-        &[
-            "run",
-            "tc.json",
-            "-q",
-            "--events",
-            "a.csv",
-            "--restart",
-            "a-end.json",
-            "--xyz",
-            "a.xyz",
-            "--every",
-            "0.5",
-        ],
-        &d,
-    ));
+    let mut a = vec![
+        "run",
+        "tc.json",
+        "-q",
+        "--events",
+        "a.csv",
+        "--restart",
+        "a-end.json",
+    ];
+    if frames {
+        a.extend(["--xyz", "a.xyz", "--every", "0.5"]);
+    }
+    ok(&edmd(&a, &d));
     // B: to t = 17.3 (not a frame time), restart file, then continue from it.
     ok(&edmd(
         &[
