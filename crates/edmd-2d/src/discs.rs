@@ -24,9 +24,12 @@
 //! id, the index in the [`System`] they came from ([`Discs::ids`]), and sums over all discs
 //! (the kinetic energy) run in id order. A renumbered run has the same collisions, to the
 //! bit, as one that is not (predictions are pure functions of the discs' states; tested),
-//! with one exception of measure zero: events at exactly the same time are taken in the order
-//! of their storage indices, so two such events that share a disc (a simultaneous triple
-//! contact) may be resolved in the other order.
+//! with one exception: events at exactly the same time are taken in the order of their
+//! storage indices, so two such events that share a disc may be resolved in the other order.
+//! In an elastic fluid that takes a simultaneous triple contact (measure zero); in an
+//! inelastic collapse, where time stands still, it is common — so only elastic models
+//! renumber by default, and an inelastic one keeps the input's order unless asked
+//! ([`Discs::with_renumbering`]).
 
 use crate::geometry::{Boundary, Domain, Vec2, WALL_NAMES};
 use crate::grid::{AxisMode, Grid, Link, Near, NONE};
@@ -236,13 +239,15 @@ impl<R: CollisionRule> Discs<R> {
             place: (0..n as u32).collect(),
             order: Vec::new(),
         };
-        model.with_renumbering(n >= RENUMBER_FROM)
+        let elastic = model.rule.is_elastic();
+        model.with_renumbering(n >= RENUMBER_FROM && elastic)
     }
 
     /// Whether [`Model::renumber`] stores the discs in cell order (the simulation asks when
     /// it builds its queue and at every move of the time origin; default: from
-    /// [`RENUMBER_FROM`] discs up). Off, storage indices stay what they are (the ids, unless
-    /// the model was renumbered before). Beyond 2³¹ discs it stays off.
+    /// [`RENUMBER_FROM`] discs up with an elastic rule, see the module docs). Off, storage
+    /// indices stay what they are (the ids, unless the model was renumbered before). Beyond
+    /// 2³¹ discs it stays off.
     pub fn with_renumbering(mut self, on: bool) -> Self {
         if on && self.discs.len() < 1 << 31 {
             self.order.resize(self.discs.len(), 0);
@@ -253,10 +258,10 @@ impl<R: CollisionRule> Discs<R> {
     }
 
     /// Stores the discs cell by cell, row by row of cells, each cell's discs in their list
-    /// order: every per-disc array (and the rule's history) follows by swaps, in place; the
-    /// cell lists are rebuilt (each disc keeps its recorded cell and crossing serial, so the
+    /// order: every per-disc array (and the rule's history, and through `swap` the caller's
+    /// per-particle records) follows by swaps, in place; the cell lists are rebuilt (each disc keeps its recorded cell and crossing serial, so the
     /// events stay the same) and the kept pairs, which name old indices, are dropped.
-    fn store_by_cell(&mut self) {
+    fn store_by_cell<F: FnMut(usize, usize)>(&mut self, mut swap: F) {
         let mut k = 0;
         for &h in &self.grid.head {
             let mut j = h;
@@ -278,6 +283,7 @@ impl<R: CollisionRule> Discs<R> {
             slots.swap(a, b);
             ids.swap(a, b);
             rule.swap_particles(a, b);
+            swap(a, b);
         });
         for (k, &id) in self.ids.iter().enumerate() {
             self.place[id as usize] = k as u32;
@@ -1084,11 +1090,11 @@ impl<R: CollisionRule> Model for Discs<R> {
                 .sum::<f64>()
     }
 
-    fn renumber(&mut self) -> bool {
+    fn renumber<F: FnMut(usize, usize)>(&mut self, swap: F) -> bool {
         if self.order.is_empty() {
             return false;
         }
-        self.store_by_cell();
+        self.store_by_cell(swap);
         true
     }
 

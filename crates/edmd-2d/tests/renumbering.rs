@@ -135,6 +135,52 @@ fn storing_discs_by_cell_changes_no_collision_of_an_inelastic_gas_between_walls(
     assert_renumbering_changes_nothing(&s, tc, CalendarQueue::new(), "TC model");
 }
 
+/// A gas at e = 0.5 collapses: time stands still and exactly simultaneous events sharing a
+/// disc are common, whose order follows the storage index. So an inelastic model keeps the
+/// input's order by default (the same collapse as ever), and renumbered on request it still
+/// stops with a collapse report naming discs by id.
+#[test]
+fn an_inelastic_gas_keeps_its_order_by_default_and_collapses_either_way() {
+    let s = common::system([Boundary::Periodic; 2], 1_000, 0.3, 2005);
+    let e = Restitution::new("e", 0.5).unwrap();
+    let rule = Constant { pair: e, wall: e };
+    let big = common::system([Boundary::Periodic; 2], edmd_2d::RENUMBER_FROM, 0.3, 75);
+    let sim = Simulation::new(
+        Discs::new(&big, rule).unwrap(),
+        CalendarQueue::new(),
+        (),
+        0.0,
+    );
+    assert!(
+        sim.model
+            .ids()
+            .iter()
+            .enumerate()
+            .all(|(k, &id)| id as usize == k),
+        "an inelastic model is not renumbered by default"
+    );
+    let report = |on: bool| {
+        let m = Discs::new(&s, rule).unwrap().with_renumbering(on);
+        let mut sim = Simulation::new(m, CalendarQueue::new(), (), 0.0)
+            .with_rebase_every(2_000)
+            .with_limits(edmd_core::Limits {
+                max_collisions: 2_000_000,
+                detect_collapse: true,
+            });
+        let status = sim.run(Stop::Collisions(1_000_000));
+        (status, sim.counts().collisions())
+    };
+    for on in [false, true] {
+        let (status, collisions) = report(on);
+        let edmd_core::Status::Collapse(info) = &status else {
+            panic!("renumbering {on}: expected a collapse, got {status:?}");
+        };
+        assert!(collisions > 20_000, "{collisions}: too few rebases");
+        assert!(!info.particles.is_empty());
+        assert!(info.particles.iter().all(|&p| p < 1_000));
+    }
+}
+
 /// A fluid whose storage order has nothing to do with space (a shuffled lattice, as a long
 /// run leaves it): with renumbering, the disc stored next to a disc is a cell or two away;
 /// without, it is anywhere in the box.
@@ -152,7 +198,7 @@ fn renumbering_puts_discs_that_are_near_in_space_next_to_each_other_in_memory() 
     };
     let plain = Discs::new(&s, edmd_core::Elastic).unwrap();
     let mut sorted = plain.clone().with_renumbering(true);
-    assert!(sorted.renumber());
+    assert!(sorted.renumber(|_, _| {}));
     let side = sorted.domain().size[0] / f64::from(sorted.cells()[0]);
     // Along a row of cells, consecutive discs are in the same or the next cell (< 2 sides
     // apart) except at the ends of rows.
@@ -170,7 +216,7 @@ fn renumbering_puts_discs_that_are_near_in_space_next_to_each_other_in_memory() 
     // model (random placement: the input's order is not the cells').
     let identity =
         |m: &Discs<edmd_core::Elastic>| m.ids().iter().enumerate().all(|(k, &id)| id as usize == k);
-    assert!(!plain.clone().renumber());
+    assert!(!plain.clone().renumber(|_, _| {}));
     let sim = Simulation::new(plain, CalendarQueue::new(), (), 0.0);
     assert!(identity(&sim.model));
     let big = common::system([Boundary::Periodic; 2], edmd_2d::RENUMBER_FROM, 0.3, 74);

@@ -93,13 +93,16 @@ fn a_two_dimensional_restart_continues_the_run_bit_for_bit() {
     }
 }
 
-/// From 2·10⁴ discs up the model stores its discs in cell order whenever a simulation takes it,
-/// so the continued run stores them differently from the uninterrupted one (whose order dates
-/// from its start): the events, ids and the TC history must still match to the bit.
+/// From 2·10⁴ discs up an elastic model stores its discs in cell order whenever a simulation
+/// takes it, so the continued run stores them differently from the uninterrupted one (whose
+/// order dates from its start): the events (by id) and the state must still match to the bit.
 #[test]
 fn a_restart_of_a_gas_stored_in_cell_order_continues_bit_for_bit() {
-    let scene: Value = serde_json::from_str(TC_SCENE_2D).unwrap();
-    let mut scene = scene;
+    let mut scene: Value = serde_json::from_str(TC_SCENE_2D).unwrap();
+    let s = scene.as_object_mut().unwrap();
+    for inelastic in ["restitution", "wall_restitution", "collapse"] {
+        s.remove(inelastic);
+    }
     scene["box"]["size"] = serde_json::json!([280.0, 280.0]);
     scene["generate"]["count"] = 20_000.into();
     scene["generate"]["velocities"]["maxwell"]["temperature"] = 0.0004.into();
@@ -150,11 +153,13 @@ fn restart_with(text: &str, scheduler: &str, frames: bool) {
         mid["stop"]["time"], 40.0,
         "the restart keeps the scene's stop"
     );
-    assert!(mid["restart"]["history"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .any(Value::is_number));
+    if text.contains("\"tc\"") {
+        assert!(mid["restart"]["history"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .any(Value::is_number));
+    }
     assert!(mid.get("generate").is_none());
     ok(&edmd(
         &[

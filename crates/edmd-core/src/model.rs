@@ -121,12 +121,13 @@ pub trait Model {
     /// model does that (a fluid's particles drift away from their storage neighbours over a
     /// long run, and every prediction then reads scattered memory). The simulation calls it
     /// when it builds its queue ([`crate::Simulation::new`]) and when it moves the time
-    /// origin, right before it rebuilds the queue. Returns whether the
-    /// indices changed: the caller must then drop every index it holds (the simulation restarts
-    /// its collapse detector's per-particle streaks). Events, observers and outputs are
-    /// unaffected: predictions are pure functions of the particles' states, and observers and
-    /// outputs name particles by [`Model::id`]. Default: never.
-    fn renumber(&mut self) -> bool {
+    /// origin, right before it rebuilds the queue. The model calls `swap(a, b)` for each
+    /// exchange of two particles' places it makes, in order, so that whatever the caller keeps
+    /// per particle can follow (the simulation's collapse detector does). Returns whether
+    /// anything moved. Events, observers and outputs are unaffected: predictions are pure
+    /// functions of the particles' states, and observers and outputs name particles by
+    /// [`Model::id`]. Default: never.
+    fn renumber<F: FnMut(usize, usize)>(&mut self, _swap: F) -> bool {
         false
     }
 

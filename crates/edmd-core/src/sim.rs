@@ -264,14 +264,22 @@ impl CollapseDetector {
         tally.into_iter().take(8).map(|(p, _)| p as usize).collect()
     }
 
-    /// The model stored its particles anew (right after a rebase, so the time is 0): the
-    /// per-particle streaks and the recent ring name old indices, so they start over (a streak
-    /// needs [`STREAK`] events to build up again; renumberings are at least one rebase apart).
-    /// The windowed checks go on.
-    fn renumbered(&mut self) {
-        self.recent = [u32::MAX; 64];
-        for s in &mut self.streaks {
-            *s = Streak::fresh(0.0);
+    /// The model exchanged the places of particles `a` and `b` ([`Model::renumber`]): their
+    /// streaks and their entries in the recent ring follow, so a renumbering changes nothing
+    /// the detector decides.
+    fn swap(&mut self, a: usize, b: usize) {
+        if !self.streaks.is_empty() {
+            self.streaks.swap(a, b);
+        }
+        let (a, b) = (a as u32, b as u32);
+        for p in &mut self.recent {
+            *p = if *p == a {
+                b
+            } else if *p == b {
+                a
+            } else {
+                *p
+            };
         }
     }
 
@@ -314,7 +322,7 @@ impl<M: Model, S: Scheduler<M>, O: Observer> Simulation<M, S, O> {
     /// from an earlier simulation, call [`Simulation::rebase`] on that one first, so that its
     /// clocks are at 0 on the new origin (otherwise the new tallies count the old run's time).
     pub fn new(mut model: M, mut scheduler: S, observer: O, start: f64) -> Self {
-        model.renumber();
+        model.renumber(|_, _| {});
         scheduler.rebuild(&model);
         let n = model.len();
         Self {
@@ -444,9 +452,8 @@ impl<M: Model, S: Scheduler<M>, O: Observer> Simulation<M, S, O> {
         self.origin = (s, self.origin.1 + err);
         self.now = 0.0;
         self.since_rebase = 0;
-        if self.model.renumber() {
-            self.detector.renumbered();
-        }
+        let detector = &mut self.detector;
+        self.model.renumber(|a, b| detector.swap(a, b));
         self.scheduler.rebuild(&self.model);
     }
 
