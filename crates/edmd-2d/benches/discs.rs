@@ -5,13 +5,14 @@
 //! N = 500. Each system starts on a hexagonal lattice and runs 20 collisions per disc (2 at
 //! N = 10⁶) to melt it before anything is timed; a timed iteration is 20 000 collisions of the
 //! same, continuing run. Also prints the memory per disc (disc state, cell link, cell heads and
-//! pending events).
+//! pending events), and times storing a scattered store of 10⁵ discs in cell order
+//! (`Model::renumber`).
 //!
 //! `cargo bench -p edmd-2d` (about three minutes on a loaded machine, most of it building the
 //! N = 10⁶ fluid).
 
-use criterion::{criterion_main, Criterion, SamplingMode, Throughput};
-use edmd_2d::generate::hexagonal_fluid;
+use criterion::{criterion_main, BatchSize, Criterion, SamplingMode, Throughput};
+use edmd_2d::generate::{hexagonal_fluid, shuffled};
 use edmd_2d::Discs;
 use edmd_core::{
     AllPairs, CalendarQueue, EarliestEventQueue, Elastic, EventHeap, Model, Scheduler, Simulation,
@@ -106,6 +107,31 @@ fn bench(c: &mut Criterion) {
     group.throughput(Throughput::Elements(k));
     group.bench_function(format!("all-pairs/N={n}/phi=0.6"), |b| {
         b.iter(|| sim.run(Stop::Collisions(k)))
+    });
+    group.finish();
+    // Storing a scattered store (a shuffled lattice, as a long run leaves it) in cell order:
+    // what each move of the time origin adds from 2·10⁴ discs up.
+    let mut group = c.benchmark_group("discs_renumber");
+    group
+        .sample_size(10)
+        .sampling_mode(SamplingMode::Flat)
+        .warm_up_time(Duration::from_millis(200))
+        .measurement_time(Duration::from_secs(2));
+    let n = 100_000;
+    let system = shuffled(
+        hexagonal_fluid(n, 0.6, 1.0, 1.0, 1).expect("a hexagonal fluid"),
+        2,
+    );
+    let scattered = Discs::new(&system, Elastic)
+        .expect("a valid system")
+        .with_renumbering(true);
+    group.throughput(Throughput::Elements(n as u64));
+    group.bench_function(format!("renumber/N={n}/phi=0.6/shuffled"), |b| {
+        b.iter_batched_ref(
+            || scattered.clone(),
+            |m| m.renumber(|_, _| {}),
+            BatchSize::LargeInput,
+        )
     });
     group.finish();
 }
