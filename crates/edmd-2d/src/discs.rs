@@ -75,6 +75,34 @@ pub struct Discs<R> {
     order: Vec<u32>,
 }
 
+/// How many cells the grid may have for `n` discs at area fraction `phi`.
+///
+/// Cells are as small as allowed (one diameter and a margin) where the discs are dense:
+/// measured with callgrind at N = 10⁴, cells 1.5σ wide cost 6 % (φ = 0.3) and 17 % (φ = 0.6)
+/// more instructions per collision, 2σ 23 % more at φ = 0.3 — the extra candidates cost more
+/// than the crossings they save. In a dilute gas the smallest cells are mostly empty and a disc
+/// crosses one every fraction of a free path: there the best cell holds about
+/// 0.3 (nσ² g(σ))^(−1/3) discs (crossings, ∝ free path / side, against candidates, ∝ density ×
+/// side²; measured at φ = 0.01–0.2, docs/performance.md), with g(σ) Henderson's contact value.
+/// That assumes a uniform gas, which only an elastic one stays: a dissipative gas clusters, and
+/// cells sized for its mean density would crowd its clusters, so it keeps the smallest cells,
+/// capped at 4 a disc (memory stays O(N) in a dilute box).
+fn cell_budget(n: usize, phi: f64, elastic: bool) -> usize {
+    let cap = 4 * n + 16;
+    if !(elastic && phi > 0.0 && phi < 0.9) {
+        return cap;
+    }
+    let contact = (1.0 - 7.0 * phi / 16.0) / ((1.0 - phi) * (1.0 - phi));
+    let n_sigma2 = 4.0 * phi / std::f64::consts::PI;
+    let discs_per_cell = 0.3 / (n_sigma2 * contact).cbrt();
+    let cells = (n as f64 / discs_per_cell).ceil();
+    if cells < cap as f64 {
+        (cells as usize).max(9)
+    } else {
+        cap
+    }
+}
+
 /// From this many discs up the model stores its discs in cell order (see the module docs):
 /// the size from which the state outgrows a core's cache ([`edmd_core::model::LOOK_AHEAD_FROM`]).
 /// [`Discs::with_renumbering`] overrides it.
@@ -191,11 +219,8 @@ impl<R: CollisionRule> Discs<R> {
         let radius = system.radius;
         let sigma = 2.0 * radius;
         let n = positions.len();
-        // Cells as small as allowed (one diameter and a margin) at every density: measured with
-        // callgrind at N = 10⁴, cells 1.5σ wide cost 6 % (φ = 0.3) and 17 % (φ = 0.6) more
-        // instructions per collision, 2σ 23 % more at φ = 0.3 — the extra candidates cost more
-        // than the crossings they save (docs/performance.md).
-        let mut grid = Grid::new(&domain, sigma, 4 * n + 16);
+        let phi = n as f64 * std::f64::consts::PI * radius * radius / domain.area();
+        let mut grid = Grid::new(&domain, sigma, cell_budget(n, phi, rule.is_elastic()));
         let mut discs: Vec<Disc> = positions
             .iter()
             .zip(&system.velocities)

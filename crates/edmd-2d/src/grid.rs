@@ -187,8 +187,10 @@ impl Grid {
         let cap = max_cells.max(9) as u64;
         if n[0] * n[1] > cap {
             let f = ((n[0] * n[1]) as f64 / cap as f64).sqrt();
+            // (1 + 10⁻¹²): 20 / (20 / 3) is 2.999…, not 3, in floating point; the loop below
+            // takes back any cell too many.
             for na in &mut n {
-                *na = ((*na as f64 / f).floor() as u64).max(1);
+                *na = ((*na as f64 / f * (1.0 + 1e-12)).floor() as u64).max(1);
             }
             while n[0] * n[1] > cap {
                 let a = usize::from(n[1] > n[0]);

@@ -136,6 +136,53 @@ fn a_periodic_axis_too_short_for_three_cells_falls_back_to_images_and_still_agre
 /// heap predicts everything anew (`predict_regrouped` into a heap that keeps every event). Over
 /// long runs of many discs — every way a partner can move, collide or cross meanwhile — the
 /// collisions must stay the same bits.
+/// A dilute elastic gas gets cells sized to its density (wider than a diameter, fewer
+/// crossings); the collisions are those of the all-pairs scan all the same.
+#[test]
+fn cells_sized_to_a_dilute_gas_give_the_all_pairs_sequence() {
+    for (boundary, phi, seed) in [
+        ([Boundary::Periodic; 2], 0.02, 41),
+        ([Boundary::Walls; 2], 0.1, 42),
+        ([Boundary::Periodic, Boundary::Walls], 0.05, 43),
+    ] {
+        let s = common::system(boundary, 100, phi, seed);
+        let smallest = (0..2)
+            .map(|a| (s.domain.size[a] / 2.0).floor())
+            .product::<f64>();
+        let cells = Discs::new(&s, Elastic).unwrap().cells();
+        let used = f64::from(cells[0]) * f64::from(cells[1]);
+        assert!(
+            used < 0.5 * smallest,
+            "φ = {phi}: {cells:?} cells, the smallest would be {smallest}"
+        );
+        assert_identical(&s, &format!("{boundary:?} φ = {phi}"));
+    }
+}
+
+/// The same gas with a dissipative rule keeps the smallest cells up to 4 a disc: it would
+/// cluster, and cells sized to its mean density would crowd the clusters.
+#[test]
+fn a_dissipative_dilute_gas_keeps_small_cells() {
+    let s = common::system([Boundary::Periodic; 2], 1_000, 0.01, 44);
+    let e = edmd_core::Restitution::new("e", 0.9).unwrap();
+    let per_disc = |c: [u32; 2]| f64::from(c[0]) * f64::from(c[1]) / 1_000.0;
+    let elastic = per_disc(Discs::new(&s, Elastic).unwrap().cells());
+    let inelastic = per_disc(
+        Discs::new(&s, edmd_core::Constant { pair: e, wall: e })
+            .unwrap()
+            .cells(),
+    );
+    // 0.3 (nσ² g)^(−1/3) ≈ 1.28 discs a cell at φ = 0.01: ~0.78 cells a disc; the cap is 4.
+    assert!(
+        (0.6..1.0).contains(&elastic),
+        "elastic: {elastic} cells a disc"
+    );
+    assert!(
+        (3.5..=4.1).contains(&inelastic),
+        "inelastic: {inelastic} cells a disc"
+    );
+}
+
 #[test]
 fn crossings_predicted_from_the_kept_pair_give_the_heap_sequence_over_long_runs() {
     for (boundary, phi, seed) in [
