@@ -16,10 +16,9 @@
 //! ## Storage order
 //! From [`RENUMBER_FROM`] discs up the model stores its discs cell by cell (row by row of
 //! cells, [`Model::renumber`]) when a simulation takes it and again at every move of the time
-//! origin, so
-//! that a prediction reads a few runs of memory however far the discs have wandered (measured
-//! at 10⁶ discs, φ = 0.6: a shuffled store costs ~27 % more a collision than the lattice
-//! order, and cell order is ~7 % faster than the lattice's). Indices in events and in
+//! origin, so that a prediction reads a few runs of memory however far the discs have wandered
+//! (measured at 10⁶ discs, φ = 0.6: a shuffled store costs ~15–25 % more a collision than the
+//! starting lattice's order, which the cell order matches; docs/performance.md). Indices in events and in
 //! [`Discs::discs`] are storage indices; observers, outputs and restarts name discs by their
 //! id, the index in the [`System`] they came from ([`Discs::ids`]), and sums over all discs
 //! (the kinetic energy) run in id order. A renumbered run has the same collisions, to the
@@ -284,8 +283,9 @@ impl<R: CollisionRule> Discs<R> {
 
     /// Stores the discs cell by cell, row by row of cells, each cell's discs in their list
     /// order: every per-disc array (and the rule's history, and through `swap` the caller's
-    /// per-particle records) follows by swaps, in place; the cell lists are rebuilt (each disc keeps its recorded cell and crossing serial, so the
-    /// events stay the same) and the kept pairs, which name old indices, are dropped.
+    /// per-particle records) follows by swaps, in place; the cell lists are rebuilt (each disc
+    /// keeps its recorded cell and crossing serial, so the events stay the same) and the kept
+    /// pairs, which name old indices, are dropped.
     fn store_by_cell<F: FnMut(usize, usize)>(&mut self, mut swap: F) {
         let mut k = 0;
         for &h in &self.grid.head {
@@ -391,8 +391,8 @@ impl<R: CollisionRule> Discs<R> {
         [self.grid.axes[0].n, self.grid.axes[1].n]
     }
 
-    /// Bytes the model holds on the heap (discs, cell links, kept pairs, ids, the renumbering's
-    /// scratch, cell heads), for memory accounting.
+    /// Bytes the model holds on the heap (discs, cell links, kept pairs, ids and places, the
+    /// renumbering's scratch, cell heads), for memory accounting.
     pub fn memory_bytes(&self) -> usize {
         self.discs.capacity() * std::mem::size_of::<Disc>()
             + self.slots.capacity() * std::mem::size_of::<Slot>()
