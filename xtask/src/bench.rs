@@ -414,8 +414,10 @@ fn report(figures: &[Figure], quick: bool, before: &str, after: &str, elapsed: f
         md,
         "2D: periodic box, discs of radius 1 on a hexagonal lattice at area fraction φ, \
          Maxwell–Boltzmann velocities (T = 1, seed 1), equilibrated 20 collisions per disc (3 at \
-         N = 10⁶, 5 in `--quick`) under the default queue. 1D: elastic chain of rods (radius \
-         0.25, line fraction 0.25) between walls.\n"
+         N = 10⁶, 5 in `--quick`) under the default queue. `2d-shuffled`: the same fluid with its \
+         discs listed in a seeded random order, as a long run leaves them, stored in cell order as \
+         by default; `2d-shuffled-kept`: the same, renumbering off. 1D: elastic chain of rods \
+         (radius 0.25, line fraction 0.25) between walls.\n"
     );
     let _ = writeln!(
         md,

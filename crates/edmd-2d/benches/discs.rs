@@ -70,14 +70,24 @@ fn measure<S: Scheduler<Discs<Elastic>>>(
     sim.model
 }
 
-fn bench(c: &mut Criterion) {
-    let mut group = c.benchmark_group("discs");
+/// A group of ten flat samples over two seconds: every iteration is long.
+fn flat_group<'a>(
+    c: &'a mut Criterion,
+    name: &str,
+    warm_up: Duration,
+) -> criterion::BenchmarkGroup<'a, criterion::measurement::WallTime> {
+    let mut group = c.benchmark_group(name);
     group
         .sample_size(10)
         .sampling_mode(SamplingMode::Flat)
-        .warm_up_time(Duration::from_millis(300))
-        .measurement_time(Duration::from_secs(2))
-        .throughput(Throughput::Elements(BATCH));
+        .warm_up_time(warm_up)
+        .measurement_time(Duration::from_secs(2));
+    group
+}
+
+fn bench(c: &mut Criterion) {
+    let mut group = flat_group(c, "discs", Duration::from_millis(300));
+    group.throughput(Throughput::Elements(BATCH));
 
     for (n, phi, eq) in [
         (10_000usize, 0.3, 20),
@@ -95,12 +105,7 @@ fn bench(c: &mut Criterion) {
     }
     group.finish();
     // The O(N²) reference: each step predicts all N (N − 1) / 2 pairs.
-    let mut group = c.benchmark_group("discs_all_pairs");
-    group
-        .sample_size(10)
-        .sampling_mode(SamplingMode::Flat)
-        .warm_up_time(Duration::from_millis(200))
-        .measurement_time(Duration::from_secs(2));
+    let mut group = flat_group(c, "discs_all_pairs", Duration::from_millis(200));
     let n = 500;
     let mut sim = Simulation::new(fluid(n, 0.6, 5), AllPairs, (), 0.0);
     let k = 200;
@@ -111,12 +116,7 @@ fn bench(c: &mut Criterion) {
     group.finish();
     // Storing a scattered store (a shuffled lattice, as a long run leaves it) in cell order:
     // what each move of the time origin adds from 2·10⁴ discs up.
-    let mut group = c.benchmark_group("discs_renumber");
-    group
-        .sample_size(10)
-        .sampling_mode(SamplingMode::Flat)
-        .warm_up_time(Duration::from_millis(200))
-        .measurement_time(Duration::from_secs(2));
+    let mut group = flat_group(c, "discs_renumber", Duration::from_millis(200));
     let n = 100_000;
     let system = shuffled(
         hexagonal_fluid(n, 0.6, 1.0, 1.0, 1).expect("a hexagonal fluid"),
