@@ -321,6 +321,8 @@ impl<M: Model, S: Scheduler<M>, O: Observer> Simulation<M, S, O> {
     /// clocks are on the origin `start` (a fresh model has all clocks at 0). To hand a model on
     /// from an earlier simulation, call [`Simulation::rebase`] on that one first, so that its
     /// clocks are at 0 on the new origin (otherwise the new tallies count the old run's time).
+    /// The model may first store its particles anew ([`Model::renumber`]; it does again at
+    /// every move of the origin).
     pub fn new(mut model: M, mut scheduler: S, observer: O, start: f64) -> Self {
         model.renumber(|_, _| {});
         scheduler.rebuild(&model);
