@@ -106,6 +106,29 @@ where
         history(a.history) == history(b.history),
         "{what}: the rule histories differ"
     );
+    // Trajectory frames and the summary's state list the discs by id too.
+    let t = plain.now();
+    assert_eq!(
+        plain.model.positions_json(t),
+        sorted.model.positions_json(t)
+    );
+    assert_eq!(
+        plain.model.velocities_json(),
+        sorted.model.velocities_json()
+    );
+    let frame = |m: &Discs<R>| {
+        let mut f = edmd_core::output::Frame::default();
+        m.frame(t, &mut f);
+        f.positions
+            .iter()
+            .chain(&f.velocities)
+            .flat_map(|p| p.map(f64::to_bits))
+            .collect::<Vec<_>>()
+    };
+    assert!(
+        frame(&plain.model) == frame(&sorted.model),
+        "{what}: the frames differ"
+    );
 }
 
 #[test]
