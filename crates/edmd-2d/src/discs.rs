@@ -41,7 +41,7 @@ use edmd_core::{
     Tally, WallCollision,
 };
 use serde_json::{json, Map, Value};
-use std::cell::Cell;
+use std::cell::{Cell, RefCell};
 
 /// A disc: position at its own clock, velocity, clock and collision counter.
 pub type Disc = Particle<Vec2>;
@@ -72,6 +72,8 @@ pub struct Discs<R> {
     /// Scratch for [`Model::renumber`], kept so that renumbering allocates nothing; empty
     /// when the model does not renumber.
     order: Vec<u32>,
+    /// Scratch for the predictions' candidates ([`Batch`]).
+    batch: RefCell<Batch>,
 }
 
 /// How many cells the grid may have for `n` discs at area fraction `phi`.
@@ -154,6 +156,196 @@ const NO_RESERVE: Reserve = Reserve {
     partner: NONE,
     count: 0,
 };
+
+/// Candidates [`Batch::settle`] takes through the arithmetic together: one group of
+/// columns, which the compiler keeps in vector registers (two SSE2 registers, or one AVX2).
+const LANES: usize = 4;
+
+/// Groups of [`LANES`] candidates a [`Batch`] holds before it is settled.
+const GROUPS: usize = 4;
+
+/// Candidates a [`Batch`] holds before it is settled.
+const BATCH: usize = LANES * GROUPS;
+
+/// One quantity of a [`Batch`]'s candidates.
+type Column = [f64; BATCH];
+
+/// The candidates of one prediction, one column per quantity (structure of arrays), so that
+/// the pair arithmetic runs down the columns in vector registers instead of one candidate at a
+/// time through the list walk ([`Discs::for_each_contact`]). Measured with callgrind at
+/// 10⁴ discs, φ = 0.6: docs/performance.md, "Ninth round".
+///
+/// Kept in the model (behind a `RefCell`, predictions take `&self`) rather than on the
+/// stack: a fresh one would be zeroed at every prediction, ~1.5 kB of stores for ~7
+/// candidates.
+#[derive(Clone, Default)]
+struct Batch {
+    put: Candidates,
+    worked: Worked,
+}
+
+/// The candidates' states as the walk found them.
+#[derive(Clone, Default)]
+struct Candidates {
+    x: Column,
+    y: Column,
+    vx: Column,
+    vy: Column,
+    t: Column,
+    /// The image shift of the candidate's cell.
+    sx: Column,
+    sy: Column,
+    j: [u32; BATCH],
+}
+
+/// What [`Batch::settle`] works out for each candidate: the pair's common clock and its
+/// [`Approach`].
+#[derive(Clone, Default)]
+struct Worked {
+    t0: Column,
+    b: Column,
+    c: Column,
+    disc: Column,
+}
+
+impl std::fmt::Debug for Batch {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("Batch { .. }")
+    }
+}
+
+impl Batch {
+    /// Writes candidate `j` (disc `d`, seen through the image shift `sx`, `sy`) into row `k`.
+    #[inline]
+    fn put(&mut self, k: usize, d: &Disc, sx: f64, sy: f64, j: u32) {
+        // `k < BATCH` always (the caller settles a full batch); the masks drop the checks.
+        let k = k % BATCH;
+        let p = &mut self.put;
+        p.x[k] = d.r.x;
+        p.y[k] = d.r.y;
+        p.vx[k] = d.v.x;
+        p.vy[k] = d.v.y;
+        p.t[k] = d.t;
+        p.sx[k] = sx;
+        p.sy[k] = sy;
+        p.j[k] = j;
+    }
+
+    /// Calls `f(time, lo, hi)` for each of the first `n` candidates that meets disc `i`
+    /// (state `me`), with [`contact_time`]'s bits.
+    #[inline]
+    fn settle<F: FnMut(f64, usize, usize)>(
+        &mut self,
+        me: &Disc,
+        sigma: f64,
+        n: usize,
+        i: usize,
+        f: &mut F,
+    ) {
+        let groups = n.div_ceil(LANES).min(GROUPS);
+        let mut meets = work_out(&self.put, me, sigma, groups, &mut self.worked);
+        // Only the first `n` rows are this prediction's (n ≤ BATCH < 32).
+        meets &= (1u32 << n) - 1;
+        let w = &self.worked;
+        while meets != 0 {
+            let k = meets.trailing_zeros() as usize % BATCH;
+            meets &= meets - 1;
+            let a = Approach {
+                b: w.b[k],
+                c: w.c[k],
+                disc: w.disc[k],
+            };
+            if let Some(dt) = a.time() {
+                let j = self.put.j[k] as usize;
+                f(w.t0[k] + dt, i.min(j), i.max(j));
+            }
+        }
+    }
+}
+
+/// The common clock and the [`Approach`] of disc `me` with each candidate of the first
+/// `groups` groups, into `out`; returns one bit a candidate, set where the pair meets.
+///
+/// Seen from `me`, whichever index is lower: when `me` is the higher, the separation and
+/// relative velocity of [`Discs::cell_pair`] (from lo to hi) are these negated, exactly (IEEE
+/// rounding is symmetric), and the quadratic uses them only through products of two of them,
+/// so the time has the same bits. The dot products start from their first term where
+/// [`edmd_core::Vector::dot`] starts from 0: that changes only the sign of a zero `b` (a square
+/// is never −0), and a zero `b`, of either sign, is no approach. Rows past the candidates, up
+/// to the end of their group, hold an earlier prediction's (or zeros): they are worked out
+/// with the rest and dropped by the caller's mask.
+///
+/// Not inlined: as a function of its own, the compiler knows that `put` and `out` do not
+/// overlap, and keeps each group in vector registers. On x86-64 the arithmetic is compiled
+/// twice, for the baseline (SSE2: two candidates a register) and for AVX2 (four), and the
+/// processor picks (`is_x86_feature_detected!` reads a cached word). The two give the same
+/// bits: the same IEEE operations in the same order, and Rust never fuses a multiply and an
+/// add (tested: `both_builds_of_the_pair_arithmetic_give_the_same_bits`).
+#[inline(never)]
+fn work_out(put: &Candidates, me: &Disc, sigma: f64, groups: usize, out: &mut Worked) -> u32 {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if !cfg!(target_feature = "avx2") && std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the processor has AVX2, checked just above, which is all that
+            // `work_out_avx2` requires.
+            #[allow(unsafe_code)]
+            return unsafe { work_out_avx2(put, me, sigma, groups, out) };
+        }
+    }
+    work_out_with(put, me, sigma, groups, out)
+}
+
+/// [`work_out`] compiled for processors with AVX2.
+///
+/// # Safety
+/// The processor must have AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[allow(unsafe_code)]
+unsafe fn work_out_avx2(
+    put: &Candidates,
+    me: &Disc,
+    sigma: f64,
+    groups: usize,
+    out: &mut Worked,
+) -> u32 {
+    work_out_with(put, me, sigma, groups, out)
+}
+
+/// The arithmetic of [`work_out`], inlined into each of its builds.
+#[inline(always)]
+fn work_out_with(put: &Candidates, me: &Disc, sigma: f64, groups: usize, out: &mut Worked) -> u32 {
+    let s2 = sigma * sigma;
+    let (mx, my, mvx, mvy, mt) = (me.r.x, me.r.y, me.v.x, me.v.y, me.t);
+    let mut meets = 0u32;
+    for g in 0..groups.min(GROUPS) {
+        let mut hit = [false; LANES];
+        for (l, hit) in hit.iter_mut().enumerate() {
+            let k = g * LANES + l;
+            let tk = put.t[k];
+            let t0 = later(mt, tk);
+            let (dk, dm) = (t0 - tk, t0 - mt);
+            let dx = ((put.x[k] + put.vx[k] * dk) - (mx + mvx * dm)) + put.sx[k];
+            let dy = ((put.y[k] + put.vy[k] * dk) - (my + mvy * dm)) + put.sy[k];
+            let ux = put.vx[k] - mvx;
+            let uy = put.vy[k] - mvy;
+            let b = dx * ux + dy * uy;
+            let c = (dx * dx + dy * dy) - s2;
+            let disc = b * b - (ux * ux + uy * uy) * c;
+            out.t0[k] = t0;
+            out.b[k] = b;
+            out.c[k] = c;
+            out.disc[k] = disc;
+            *hit = Approach { b, c, disc }.meets();
+        }
+        let bits = hit
+            .iter()
+            .enumerate()
+            .fold(0u32, |m, (l, &h)| m | (u32::from(h) << l));
+        meets |= bits << (LANES * g);
+    }
+    meets
+}
 
 impl<R: CollisionRule> Discs<R> {
     /// Builds the model from a checked system ([`System::check`] is called here), with every
@@ -262,6 +454,7 @@ impl<R: CollisionRule> Discs<R> {
             ids: (0..n as u32).collect(),
             place: (0..n as u32).collect(),
             order: Vec::new(),
+            batch: RefCell::new(Batch::default()),
         };
         let elastic = model.rule.is_elastic();
         model.with_renumbering(n >= RENUMBER_FROM && elastic)
@@ -587,12 +780,14 @@ impl<R: CollisionRule> Discs<R> {
     /// Calls `f(time, lo, hi)` for every pair of disc `i` with the discs of the cells `xs` × `ys`
     /// that will touch (boxes in [`AxisMode::Images`] never come here).
     ///
-    /// This is the hot loop of every prediction (about 7 candidates at φ = 0.6), so the work
-    /// that depends only on the cell — its image shift, worked out with the cell by
-    /// [`Axis::neighbours`](crate::grid::Axis::neighbours) — is done once per prediction, not
-    /// once per candidate as [`Discs::cell_pair`] does. Each pair's arithmetic is `cell_pair`'s
-    /// or its exact negation (see the loop), so the times are the same bits and the schedulers
-    /// still agree with the all-pairs scan.
+    /// This is the hot loop of every prediction (about 7 candidates at φ = 0.6). The walk
+    /// only copies the candidates into a [`Batch`], one column per quantity, with the image
+    /// shift of their cell (worked out once per cell by
+    /// [`Axis::neighbours`](crate::grid::Axis::neighbours), not per candidate as
+    /// [`Discs::cell_pair`] does); the arithmetic then runs down the columns, [`LANES`]
+    /// candidates at a time in vector registers, and only the pairs that meet take the root.
+    /// Each pair's arithmetic is `cell_pair`'s or its exact negation (see [`Batch::settle`]),
+    /// so the times are the same bits and the schedulers still agree with the all-pairs scan.
     #[inline]
     fn for_each_contact<F: FnMut(f64, usize, usize)>(
         &self,
@@ -602,63 +797,39 @@ impl<R: CollisionRule> Discs<R> {
         f: &mut F,
     ) {
         let me = self.discs[i];
-        let sigma = self.sigma;
-        // The pairs that meet (about 2 of the ~7 candidates at φ = 0.6), reported in the
-        // order met after the walk, or whenever the buffer fills.
-        let mut met = [(0.0, Approach::default(), 0u32); 8];
-        let mut m = 0;
+        let mut guard = self.batch.borrow_mut();
+        let batch = &mut *guard;
+        // Locals, not fields: the batch's stores could alias `self` as far as the compiler
+        // knows, and it would reload every field after each of them.
+        let (discs, head, nx) = (&self.discs[..], &self.grid.head[..], self.grid.nx());
+        let mut n = 0;
         // Each row's heads lie together; asking for all rows first lets their misses overlap
         // in a large box (the walk would wait for one row's lists before reading the next).
         for &(cy, _) in ys {
-            edmd_core::hint::prefetch(&self.grid.head, self.grid.join([xs[0].0, cy]) as usize);
+            edmd_core::hint::prefetch(head, (cy * nx + xs[0].0) as usize);
         }
         for &(cy, sy) in ys {
+            let row = cy * nx;
             for &(cx, sx) in xs {
-                let mut j = self.grid.head[self.grid.join([cx, cy]) as usize];
+                let mut j = head[(row + cx) as usize];
                 // NONE (u32::MAX) is past the end: the bounds check ends the list.
-                while let Some(other) = self.discs.get(j as usize) {
+                while let Some(other) = discs.get(j as usize) {
                     // Disc `i` itself is not skipped: it meets itself in its own cell, with
                     // shift 0, at separation and relative velocity exactly 0, which is no
                     // approach (`b = 0`), so it is never reported. A compare per candidate
                     // that fails once per prediction cost more (its misprediction) than the
                     // one extra pair.
-                    //
-                    // Seen from `i`, whichever index is lower: when `i` is the higher, the
-                    // separation and relative velocity of `cell_pair` (from lo to hi) are
-                    // these negated, exactly (IEEE rounding is symmetric), and `contact_time`
-                    // uses them only through products of two of them, so the time has the
-                    // same bits (a zero's sign never reaches it: a zero `b` means no contact).
-                    // No branch on the order per candidate.
-                    let t0 = later(me.t, other.t);
-                    let d = (other.position_at(t0) - me.position_at(t0)) + Vec2::new(sx, sy);
-                    let u = other.v - me.v;
-                    // Whether a pair approaches and meets is a coin toss (about half the
-                    // candidates recede, half of the rest pass by): it moves the cursor instead
-                    // of being a branch, and only the pairs that meet take the root.
-                    let a = Approach::new(d, u, sigma);
-                    met[m] = (t0, a, j);
-                    m += usize::from(a.meets());
-                    if m == met.len() {
-                        Self::report(i, &met, f);
-                        m = 0;
+                    batch.put(n, other, sx, sy, j);
+                    n += 1;
+                    if n == BATCH {
+                        batch.settle(&me, self.sigma, n, i, f);
+                        n = 0;
                     }
                     j = other.link;
                 }
             }
         }
-        Self::report(i, &met[..m], f);
-    }
-
-    /// Calls `f(time, lo, hi)` for the pairs of disc `i` that [`Discs::for_each_contact`] found
-    /// to meet, with [`contact_time`]'s bits.
-    #[inline]
-    fn report<F: FnMut(f64, usize, usize)>(i: usize, met: &[(f64, Approach, u32)], f: &mut F) {
-        for &(t0, a, j) in met {
-            if let Some(dt) = a.time() {
-                let ju = j as usize;
-                f(t0 + dt, i.min(ju), i.max(ju));
-            }
-        }
+        batch.settle(&me, self.sigma, n, i, f);
     }
 
     /// The earliest pair of disc `i` with the discs of the cells `xs` × `ys`, as
@@ -1219,5 +1390,123 @@ impl<R: CollisionRule> Engine for Discs<R> {
         if walls > 0 {
             out.insert("pressure_walls".into(), json!(sum / f64::from(walls)));
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::Rng as _;
+
+    /// A batch of random candidates around a disc at the origin: most near contact, some
+    /// overlapping, some with the disc's own velocity (no relative motion), some exactly on
+    /// top of it (the disc meeting itself), on clocks before and after the disc's.
+    fn random_batch(rng: &mut edmd_core::init::Rng) -> (Disc, Batch) {
+        let mut me = Particle::new(
+            Vec2::new(rng.random::<f64>() - 0.5, rng.random::<f64>() - 0.5),
+            Vec2::new(
+                rng.random::<f64>() * 4.0 - 2.0,
+                rng.random::<f64>() * 4.0 - 2.0,
+            ),
+        );
+        me.t = rng.random::<f64>();
+        let mut batch = Batch::default();
+        for k in 0..BATCH {
+            let mut d = Particle::new(
+                Vec2::new(
+                    rng.random::<f64>() * 6.0 - 3.0,
+                    rng.random::<f64>() * 6.0 - 3.0,
+                ),
+                Vec2::new(
+                    rng.random::<f64>() * 4.0 - 2.0,
+                    rng.random::<f64>() * 4.0 - 2.0,
+                ),
+            );
+            d.t = rng.random::<f64>();
+            let mut shift = [0.0, 0.0];
+            match k % 5 {
+                0 => d.v = me.v,
+                1 => d = me,
+                // Seen through a periodic image: stored a box length away.
+                2 => {
+                    shift = [[-30.0, 30.0][rng.random_range(0..2)], 0.0];
+                    d.r.x -= shift[0];
+                }
+                3 => {
+                    shift = [[-30.0, 30.0][rng.random_range(0..2)], 30.0];
+                    d.r -= Vec2::new(shift[0], shift[1]);
+                }
+                _ => {}
+            }
+            let [sx, sy] = shift;
+            batch.put(k, &d, sx, sy, k as u32);
+        }
+        (me, batch)
+    }
+
+    #[test]
+    fn both_builds_of_the_pair_arithmetic_give_the_same_bits() {
+        let mut rng = edmd_core::init::rng(11);
+        let mut met = 0;
+        for _ in 0..2000 {
+            let (me, batch) = random_batch(&mut rng);
+            let (mut a, mut b) = (Worked::default(), Worked::default());
+            // The build the processor picks, and the baseline one.
+            let picked = work_out(&batch.put, &me, 2.0, GROUPS, &mut a);
+            let baseline = work_out_with(&batch.put, &me, 2.0, GROUPS, &mut b);
+            assert_eq!(picked, baseline);
+            met += picked.count_ones();
+            for (x, y) in [
+                (&a.t0, &b.t0),
+                (&a.b, &b.b),
+                (&a.c, &b.c),
+                (&a.disc, &b.disc),
+            ] {
+                assert_eq!(x.map(f64::to_bits), y.map(f64::to_bits));
+            }
+        }
+        assert!(met > 1000, "too few pairs meet to test anything: {met}");
+    }
+
+    #[test]
+    fn the_batched_pair_times_are_the_reference_times_to_the_bit() {
+        // The reference: `contact_time` of the separation and relative velocity from the
+        // lower index to the higher, as the all-pairs scan computes them.
+        let mut rng = edmd_core::init::rng(12);
+        let mut found = 0;
+        for _ in 0..2000 {
+            let (me, mut batch) = random_batch(&mut rng);
+            let put = batch.put.clone();
+            for i in [0, BATCH] {
+                let mut got = Vec::new();
+                batch.settle(&me, 2.0, BATCH, i, &mut |t, lo, hi| got.push((t, lo, hi)));
+                let mut want = Vec::new();
+                for k in 0..BATCH {
+                    let mut d = Particle::new(
+                        Vec2::new(put.x[k], put.y[k]),
+                        Vec2::new(put.vx[k], put.vy[k]),
+                    );
+                    d.t = put.t[k];
+                    let shift = Vec2::new(put.sx[k], put.sy[k]);
+                    // `i` is the index of `me`: below every candidate, or above.
+                    let (lo, hi, s) = if i < k {
+                        (&me, &d, shift)
+                    } else {
+                        (&d, &me, -shift)
+                    };
+                    let t0 = later(lo.t, hi.t);
+                    let sep = (hi.position_at(t0) - lo.position_at(t0)) + s;
+                    if let Some(dt) = contact_time(sep, hi.v - lo.v, 2.0) {
+                        want.push((t0 + dt, i.min(k), i.max(k)));
+                    }
+                }
+                let bits = |v: &[(f64, usize, usize)]| -> Vec<(u64, usize, usize)> {
+                    v.iter().map(|&(t, a, b)| (t.to_bits(), a, b)).collect()
+                };
+                assert_eq!(bits(&got), bits(&want));
+                found += got.len();
+            }
+        }
+        assert!(found > 2000, "too few pairs meet to test anything: {found}");
     }
 }
