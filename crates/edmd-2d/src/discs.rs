@@ -786,8 +786,8 @@ impl<R: CollisionRule> Discs<R> {
     /// [`Axis::neighbours`](crate::grid::Axis::neighbours), not per candidate as
     /// [`Discs::cell_pair`] does); the arithmetic then runs down the columns, [`LANES`]
     /// candidates at a time in vector registers, and only the pairs that meet take the root.
-    /// Each pair's arithmetic is `cell_pair`'s or its exact negation (see [`Batch::settle`]),
-    /// so the times are the same bits and the schedulers still agree with the all-pairs scan.
+    /// Each pair's arithmetic is `cell_pair`'s or its exact negation (see [`work_out`]), so
+    /// the times are the same bits and the schedulers still agree with the all-pairs scan.
     #[inline]
     fn for_each_contact<F: FnMut(f64, usize, usize)>(
         &self,
