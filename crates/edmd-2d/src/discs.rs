@@ -1449,6 +1449,8 @@ mod tests {
         (me, batch)
     }
 
+    /// On a processor without AVX2 both calls run the baseline build, and this holds
+    /// trivially; CI's machine has AVX2.
     #[test]
     fn both_builds_of_the_pair_arithmetic_give_the_same_bits() {
         let mut rng = edmd_core::init::rng(11);
