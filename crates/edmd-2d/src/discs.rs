@@ -31,7 +31,7 @@
 //! ([`Discs::with_renumbering`]).
 
 use crate::geometry::{Boundary, Domain, Vec2, WALL_NAMES};
-use crate::grid::{AxisMode, Grid, Link, Near, NONE};
+use crate::grid::{overflows, AxisMode, Grid, Link, Near, NONE, OVERFLOW};
 use crate::system::System;
 use edmd_core::kinematics::{contact_time, later, normal_kick, Approach};
 use edmd_core::model::permute_by_swaps;
@@ -74,6 +74,22 @@ pub struct Discs<R> {
     order: Vec<u32>,
     /// Scratch for the predictions' candidates ([`Batch`]).
     batch: RefCell<Batch>,
+}
+
+/// Disc indices must stay below the cell records' overflow mark ([`OVERFLOW`]): 2³¹ − 1
+/// discs, ~100 GB of disc states alone.
+fn check_count(system: &System) -> Result<()> {
+    let n = system.positions.len();
+    if n >= (OVERFLOW - 1) as usize {
+        return Err(edmd_core::EdmdError::scene(
+            "positions",
+            format!(
+                "has {n} discs; at most {} fit the cell records",
+                OVERFLOW - 2
+            ),
+        ));
+    }
+    Ok(())
 }
 
 /// How many cells the grid may have for `n` discs at area fraction `phi`.
@@ -161,8 +177,9 @@ const NO_RESERVE: Reserve = Reserve {
 /// columns, which the compiler keeps in vector registers (two SSE2 registers, or one AVX2).
 const LANES: usize = 4;
 
-/// Groups of [`LANES`] candidates a [`Batch`] holds before it is settled.
-const GROUPS: usize = 4;
+/// Groups of [`LANES`] candidates a [`Batch`] holds before it is settled: room for the
+/// records of a prediction's nine cells (two discs each), so that it settles once.
+const GROUPS: usize = 8;
 
 /// Candidates a [`Batch`] holds before it is settled.
 const BATCH: usize = LANES * GROUPS;
@@ -172,11 +189,11 @@ type Column = [f64; BATCH];
 
 /// The candidates of one prediction, one column per quantity (structure of arrays), so that
 /// the pair arithmetic runs down the columns in vector registers instead of one candidate at a
-/// time through the list walk ([`Discs::for_each_contact`]). Measured with callgrind at
+/// time as the walk finds them ([`Discs::for_each_contact`]). Measured with callgrind at
 /// 10⁴ discs, φ = 0.6: docs/performance.md, "Ninth round".
 ///
 /// Kept in the model (behind a `RefCell`, predictions take `&self`) rather than on the
-/// stack: a fresh one would be zeroed at every prediction, ~1.5 kB of stores for ~7
+/// stack: a fresh one would be zeroed at every prediction, ~3 kB of stores for ~7
 /// candidates.
 #[derive(Clone, Default)]
 struct Batch {
@@ -185,7 +202,7 @@ struct Batch {
 }
 
 /// The candidates' states as the walk found them.
-#[derive(Clone, Default)]
+#[derive(Clone)]
 struct Candidates {
     x: Column,
     y: Column,
@@ -200,12 +217,40 @@ struct Candidates {
 
 /// What [`Batch::settle`] works out for each candidate: the pair's common clock and its
 /// [`Approach`].
-#[derive(Clone, Default)]
+#[derive(Clone)]
 struct Worked {
     t0: Column,
     b: Column,
     c: Column,
     disc: Column,
+}
+
+impl Default for Candidates {
+    fn default() -> Self {
+        let z = [0.0; BATCH];
+        Self {
+            x: z,
+            y: z,
+            vx: z,
+            vy: z,
+            t: z,
+            sx: z,
+            sy: z,
+            j: [0; BATCH],
+        }
+    }
+}
+
+impl Default for Worked {
+    fn default() -> Self {
+        let z = [0.0; BATCH];
+        Self {
+            t0: z,
+            b: z,
+            c: z,
+            disc: z,
+        }
+    }
 }
 
 impl std::fmt::Debug for Batch {
@@ -231,6 +276,56 @@ impl Batch {
         p.j[k] = j;
     }
 
+    /// Rows `k` and `k + 1` name the discs of a cell's record (rows past the cell's count are
+    /// overwritten by the next cell or dropped by the mask); with `SHIFTED`, they take the
+    /// cell's image shift.
+    #[inline]
+    fn cell<const SHIFTED: bool>(&mut self, k: usize, record: [u32; 2], sx: f64, sy: f64) {
+        let p = &mut self.put;
+        p.j[k..k + 2].copy_from_slice(&record);
+        if SHIFTED {
+            p.sx[k..k + 2].fill(sx);
+            p.sy[k..k + 2].fill(sy);
+        }
+    }
+
+    /// Copies the states of the discs the first `n` rows name.
+    #[inline]
+    fn gather(&mut self, discs: &[Disc], n: usize) {
+        let p = &mut self.put;
+        for k in 0..n.min(BATCH) {
+            let d = &discs[p.j[k] as usize];
+            p.x[k] = d.r.x;
+            p.y[k] = d.r.y;
+            p.vx[k] = d.v.x;
+            p.vy[k] = d.v.y;
+            p.t[k] = d.t;
+        }
+    }
+
+    /// [`Batch::gather`] and [`Batch::settle`] the first `n` rows; with `SHIFTED`, the shift
+    /// columns written are set back to 0 (every other prediction finds them so). Out of line,
+    /// so that the walk keeps its few values in registers.
+    #[inline(never)]
+    fn finish<const SHIFTED: bool, F: FnMut(f64, usize, usize)>(
+        &mut self,
+        discs: &[Disc],
+        me: &Disc,
+        sigma: f64,
+        n: usize,
+        i: usize,
+        f: &mut F,
+    ) {
+        self.gather(discs, n);
+        self.settle(me, sigma, n, i, f);
+        if SHIFTED {
+            // Rows up to a record past `n` may have been written.
+            let end = (n + 2).min(BATCH);
+            self.put.sx[..end].fill(0.0);
+            self.put.sy[..end].fill(0.0);
+        }
+    }
+
     /// Calls `f(time, lo, hi)` for each of the first `n` candidates that meets disc `i`
     /// (state `me`), with [`contact_time`]'s bits.
     #[inline]
@@ -244,8 +339,8 @@ impl Batch {
     ) {
         let groups = n.div_ceil(LANES).min(GROUPS);
         let mut meets = work_out(&self.put, me, sigma, groups, &mut self.worked);
-        // Only the first `n` rows are this prediction's (n ≤ BATCH < 32).
-        meets &= (1u32 << n) - 1;
+        // Only the first `n` rows are this prediction's (n ≤ BATCH < 64).
+        meets &= (1u64 << n) - 1;
         let w = &self.worked;
         while meets != 0 {
             let k = meets.trailing_zeros() as usize % BATCH;
@@ -282,7 +377,7 @@ impl Batch {
 /// bits: the same IEEE operations in the same order, and Rust never fuses a multiply and an
 /// add (tested: `both_builds_of_the_pair_arithmetic_give_the_same_bits`).
 #[inline(never)]
-fn work_out(put: &Candidates, me: &Disc, sigma: f64, groups: usize, out: &mut Worked) -> u32 {
+fn work_out(put: &Candidates, me: &Disc, sigma: f64, groups: usize, out: &mut Worked) -> u64 {
     #[cfg(target_arch = "x86_64")]
     {
         if !cfg!(target_feature = "avx2") && std::arch::is_x86_feature_detected!("avx2") {
@@ -308,16 +403,16 @@ unsafe fn work_out_avx2(
     sigma: f64,
     groups: usize,
     out: &mut Worked,
-) -> u32 {
+) -> u64 {
     work_out_with(put, me, sigma, groups, out)
 }
 
 /// The arithmetic of [`work_out`], inlined into each of its builds.
 #[inline(always)]
-fn work_out_with(put: &Candidates, me: &Disc, sigma: f64, groups: usize, out: &mut Worked) -> u32 {
+fn work_out_with(put: &Candidates, me: &Disc, sigma: f64, groups: usize, out: &mut Worked) -> u64 {
     let s2 = sigma * sigma;
     let (mx, my, mvx, mvy, mt) = (me.r.x, me.r.y, me.v.x, me.v.y, me.t);
-    let mut meets = 0u32;
+    let mut meets = 0u64;
     for g in 0..groups.min(GROUPS) {
         let mut hit = [false; LANES];
         for (l, hit) in hit.iter_mut().enumerate() {
@@ -341,7 +436,7 @@ fn work_out_with(put: &Candidates, me: &Disc, sigma: f64, groups: usize, out: &m
         let bits = hit
             .iter()
             .enumerate()
-            .fold(0u32, |m, (l, &h)| m | (u32::from(h) << l));
+            .fold(0u64, |m, (l, &h)| m | (u64::from(h) << l));
         meets |= bits << (LANES * g);
     }
     meets
@@ -352,6 +447,7 @@ impl<R: CollisionRule> Discs<R> {
     /// clock at 0. Periodic coordinates are wrapped into [0, L).
     pub fn new(system: &System, rule: R) -> Result<Self> {
         system.check()?;
+        check_count(system)?;
         let domain = system.domain;
         let positions: Vec<Vec2> = system.positions.iter().map(|r| domain.wrap(*r)).collect();
         Ok(Self::assemble(
@@ -401,6 +497,7 @@ impl<R: CollisionRule> Discs<R> {
             ..system.clone()
         };
         at_now.check()?;
+        check_count(system)?;
         Ok(Self::assemble(system, &system.positions, clocks, now, rule))
     }
 
@@ -434,7 +531,8 @@ impl<R: CollisionRule> Discs<R> {
             };
             n
         ];
-        // Insert in reverse so that each cell lists its discs in increasing index order.
+        // Inserted in reverse, as the cell lists were (which discs of a crowded cell sit in
+        // its record does not change any event).
         for i in (0..n).rev() {
             let r = discs[i].position_at(now);
             let c = grid.join([grid.axes[0].cell_of(r.x), grid.axes[1].cell_of(r.y)]);
@@ -481,13 +579,12 @@ impl<R: CollisionRule> Discs<R> {
     /// pairs, which name old indices, are dropped.
     fn store_by_cell<F: FnMut(usize, usize)>(&mut self, mut swap: F) {
         let mut k = 0;
-        for &h in &self.grid.head {
-            let mut j = h;
-            while j != NONE {
-                self.order[k] = j;
+        for cell in 0..self.grid.cells.len() {
+            let order = &mut self.order;
+            self.grid.for_each_in(&self.discs, cell, |j| {
+                order[k] = j;
                 k += 1;
-                j = self.discs[j as usize].link;
-            }
+            });
         }
         debug_assert_eq!(k, self.discs.len(), "every disc is in one cell list");
         let (discs, slots, ids, rule) = (
@@ -506,7 +603,7 @@ impl<R: CollisionRule> Discs<R> {
         for (k, &id) in self.ids.iter().enumerate() {
             self.place[id as usize] = k as u32;
         }
-        self.grid.head.fill(NONE);
+        self.grid.clear();
         for i in (0..self.discs.len()).rev() {
             let cell = self.slots[i].link.cell;
             self.grid
@@ -589,10 +686,8 @@ impl<R: CollisionRule> Discs<R> {
     pub fn memory_bytes(&self) -> usize {
         self.discs.capacity() * std::mem::size_of::<Disc>()
             + self.slots.capacity() * std::mem::size_of::<Slot>()
-            + (self.grid.head.capacity()
-                + self.ids.capacity()
-                + self.place.capacity()
-                + self.order.capacity())
+            + self.grid.cells.capacity() * std::mem::size_of::<crate::grid::Cell>()
+            + (self.ids.capacity() + self.place.capacity() + self.order.capacity())
                 * std::mem::size_of::<u32>()
     }
 
@@ -740,16 +835,15 @@ impl<R: CollisionRule> Discs<R> {
             // A box under three diameters wide: every image is tried, the slow general path.
             for &(cy, _) in ys {
                 for &(cx, _) in xs {
-                    let mut j = self.grid.head[self.grid.join([cx, cy]) as usize];
-                    while j != NONE {
+                    let cell = self.grid.join([cx, cy]) as usize;
+                    self.grid.for_each_in(&self.discs, cell, |j| {
                         let ju = j as usize;
                         if ju != i {
                             if let Some(e) = self.cell_pair(i, ju) {
                                 sink(e);
                             }
                         }
-                        j = self.discs[ju].link;
-                    }
+                    });
                 }
             }
             return;
@@ -781,15 +875,37 @@ impl<R: CollisionRule> Discs<R> {
     /// that will touch (boxes in [`AxisMode::Images`] never come here).
     ///
     /// This is the hot loop of every prediction (about 7 candidates at φ = 0.6). The walk
-    /// only copies the candidates into a [`Batch`], one column per quantity, with the image
-    /// shift of their cell (worked out once per cell by
-    /// [`Axis::neighbours`](crate::grid::Axis::neighbours), not per candidate as
-    /// [`Discs::cell_pair`] does); the arithmetic then runs down the columns, [`LANES`]
-    /// candidates at a time in vector registers, and only the pairs that meet take the root.
+    /// only copies each cell's record ([`crate::grid`]: up to two discs, moved on by their
+    /// count, no branch on how many) into a [`Batch`], with the image shift of the cell
+    /// (worked out once per cell by [`Axis::neighbours`](crate::grid::Axis::neighbours), not
+    /// per candidate as [`Discs::cell_pair`] does); the candidates' states are then gathered
+    /// into columns, the arithmetic runs down them, [`LANES`] candidates at a time in vector
+    /// registers, and only the pairs that meet take the root.
     /// Each pair's arithmetic is `cell_pair`'s or its exact negation (see [`work_out`]), so
     /// the times are the same bits and the schedulers still agree with the all-pairs scan.
     #[inline]
     fn for_each_contact<F: FnMut(f64, usize, usize)>(
+        &self,
+        i: usize,
+        xs: &[Near],
+        ys: &[Near],
+        f: &mut F,
+    ) {
+        // Shifts other than 0 only at the edges of a periodic box: the batch's shift columns
+        // stay 0 otherwise, and the walk writes none. (The bits of every shift but their
+        // signs, or-ed: no float compares, no branches.)
+        let bits = xs.iter().chain(ys).fold(0, |b, &(_, s)| b | s.to_bits());
+        if bits << 1 != 0 {
+            self.walk::<true, F>(i, xs, ys, f);
+        } else {
+            self.walk::<false, F>(i, xs, ys, f);
+        }
+    }
+
+    /// [`Discs::for_each_contact`] for cells all without (`SHIFTED = false`) or some with
+    /// image shifts.
+    #[inline]
+    fn walk<const SHIFTED: bool, F: FnMut(f64, usize, usize)>(
         &self,
         i: usize,
         xs: &[Near],
@@ -801,35 +917,76 @@ impl<R: CollisionRule> Discs<R> {
         let batch = &mut *guard;
         // Locals, not fields: the batch's stores could alias `self` as far as the compiler
         // knows, and it would reload every field after each of them.
-        let (discs, head, nx) = (&self.discs[..], &self.grid.head[..], self.grid.nx());
-        let mut n = 0;
-        // Each row's heads lie together; asking for all rows first lets their misses overlap
-        // in a large box (the walk would wait for one row's lists before reading the next).
+        let (discs, cells, nx) = (&self.discs[..], &self.grid.cells[..], self.grid.nx());
+        // Each row's records lie together; asking for all rows first lets their misses overlap
+        // in a large box (the walk would wait for one row's records before reading the next).
         for &(cy, _) in ys {
-            edmd_core::hint::prefetch(head, (cy * nx + xs[0].0) as usize);
+            edmd_core::hint::prefetch(cells, (cy * nx + xs[0].0) as usize);
         }
+        // At most nine cells of at most two rows each: the batch has room for all, so this
+        // loop neither settles nor calls anything. Cells with an overflow list (rare where
+        // cells are smallest) are noted, one bit each, and walked after.
+        let mut n = 0;
+        let mut crowded = 0u32;
+        let mut k = 0;
         for &(cy, sy) in ys {
             let row = cy * nx;
             for &(cx, sx) in xs {
-                let mut j = head[(row + cx) as usize];
-                // NONE (u32::MAX) is past the end: the bounds check ends the list.
-                while let Some(other) = discs.get(j as usize) {
-                    // Disc `i` itself is not skipped: it meets itself in its own cell, with
-                    // shift 0, at separation and relative velocity exactly 0, which is no
-                    // approach (`b = 0`), so it is never reported. A compare per candidate
-                    // that fails once per prediction cost more (its misprediction) than the
-                    // one extra pair.
-                    batch.put(n, other, sx, sy, j);
-                    n += 1;
-                    if n == BATCH {
-                        batch.settle(&me, self.sigma, n, i, f);
-                        n = 0;
-                    }
-                    j = other.link;
+                // Disc `i` itself is not skipped: it meets itself in its own cell, with
+                // shift 0, at separation and relative velocity exactly 0, which is no
+                // approach (`b = 0`), so it is never reported.
+                let rec = cells[(row + cx) as usize];
+                if overflows(rec[1]) {
+                    crowded |= 1 << k;
+                } else {
+                    batch.cell::<SHIFTED>(n, rec, sx, sy);
+                    n += usize::from(rec[0] != NONE) + usize::from(rec[1] != NONE);
                 }
+                k += 1;
             }
         }
-        batch.settle(&me, self.sigma, n, i, f);
+        if crowded != 0 {
+            self.walk_crowded::<SHIFTED, F>(batch, &me, i, xs, ys, crowded, n, f);
+        } else {
+            batch.finish::<SHIFTED, F>(discs, &me, self.sigma, n, i, f);
+        }
+    }
+
+    /// The end of a [`Discs::walk`] that noted cells with overflow lists (`crowded`, a bit
+    /// per cell in walk order): their discs join the `n` rows already written, settling
+    /// whenever the batch fills.
+    #[inline(never)]
+    #[allow(clippy::too_many_arguments)]
+    fn walk_crowded<const SHIFTED: bool, F: FnMut(f64, usize, usize)>(
+        &self,
+        batch: &mut Batch,
+        me: &Disc,
+        i: usize,
+        xs: &[Near],
+        ys: &[Near],
+        crowded: u32,
+        mut n: usize,
+        f: &mut F,
+    ) {
+        let discs = &self.discs[..];
+        let mut k = 0;
+        for &(cy, sy) in ys {
+            for &(cx, sx) in xs {
+                if crowded & (1 << k) != 0 {
+                    let cell = self.grid.join([cx, cy]) as usize;
+                    self.grid.for_each_in(discs, cell, |j| {
+                        if n == BATCH {
+                            batch.finish::<SHIFTED, F>(discs, me, self.sigma, n, i, f);
+                            n = 0;
+                        }
+                        batch.put(n, &discs[j as usize], sx, sy, j);
+                        n += 1;
+                    });
+                }
+                k += 1;
+            }
+        }
+        batch.finish::<SHIFTED, F>(discs, me, self.sigma, n, i, f);
     }
 
     /// The earliest pair of disc `i` with the discs of the cells `xs` × `ys`, as
@@ -1080,7 +1237,7 @@ impl<R: CollisionRule> Model for Discs<R> {
     }
 
     /// Three steps, one per event of look-ahead, each reading only what the step before
-    /// brought in: the event's discs and slots; the three rows of cell heads around each of
+    /// brought in: the event's discs and slots; the three rows of cell records around each of
     /// its discs; the first disc of each of those nine cells (the walks then wait for at most
     /// the rest of each list).
     #[inline]
@@ -1099,7 +1256,7 @@ impl<R: CollisionRule> Model for Discs<R> {
             2 => {
                 for p in self.participants(e) {
                     for row in self.rows_around(p) {
-                        prefetch(&self.grid.head, row.wrapping_sub(1));
+                        prefetch(&self.grid.cells, row.wrapping_sub(1));
                     }
                 }
             }
@@ -1107,7 +1264,7 @@ impl<R: CollisionRule> Model for Discs<R> {
                 for p in self.participants(e) {
                     for row in self.rows_around(p) {
                         for k in row.wrapping_sub(1)..=row.wrapping_add(1) {
-                            if let Some(&h) = self.grid.head.get(k) {
+                            if let Some(&[h, _]) = self.grid.cells.get(k) {
                                 prefetch(&self.discs, h as usize);
                             }
                         }

@@ -1,6 +1,14 @@
-//! The cell list: the box cut into cells at least one diameter wide, each holding an intrusive
-//! doubly-linked list of its discs, so that a disc's candidate partners are the discs of the
-//! 3 × 3 cells around its own and moving a disc between cells is O(1).
+//! The cell list: the box cut into cells at least one diameter wide, each with a record of its
+//! discs, so that a disc's candidate partners are the discs of the 3 × 3 cells around its own
+//! and moving a disc between cells is O(1).
+//!
+//! A cell's record holds up to two discs ([`Cell`]); a cell of three or more keeps one of them
+//! there and the rest in an intrusive doubly-linked overflow list. A walk copies the record
+//! and moves on by the count (two compares), with no branch on where a list ends — a coin toss
+//! per cell in a dense fluid (at φ = 0.6 a cell holds 0, 1 or 2 discs about equally often),
+//! which cost more than everything else the walk does (docs/performance.md, "Ninth round").
+//! Eight bytes a cell keep the memory within the budget at every density (at φ = 0.3 there are
+//! 2.6 cells a disc).
 
 use crate::geometry::{Boundary, Domain};
 use edmd_core::particle::Particle;
@@ -158,8 +166,8 @@ impl Axis {
 pub(crate) struct Link {
     /// Cell index `cy · nx + cx`.
     pub cell: u32,
-    /// Previous disc in the cell's list (the next is the disc's own [`Particle::link`]: the
-    /// walk over a cell reads only disc records).
+    /// Previous disc in the cell's overflow list (the next is the disc's own
+    /// [`Particle::link`]); unused for the discs in the cell's record.
     pub prev: u32,
     /// Number of cell crossings so far: validates crossing events.
     pub serial: u32,
@@ -167,12 +175,26 @@ pub(crate) struct Link {
     pub face: u8,
 }
 
+/// Marks a cell's second word as the head of its overflow list (disc indices stay below
+/// 2³¹ − 1, checked when the model is built).
+pub(crate) const OVERFLOW: u32 = 1 << 31;
+
+/// A cell's record: `[NONE, NONE]` empty, `[a, NONE]` one disc, `[a, b]` two, and
+/// `[a, h | OVERFLOW]` three or more — `a` and the overflow list that `h` heads.
+pub(crate) type Cell = [u32; 2];
+
 /// The cell list.
 #[derive(Debug, Clone)]
 pub(crate) struct Grid {
     pub axes: [Axis; 2],
-    /// First disc of each cell.
-    pub head: Vec<u32>,
+    /// Each cell's record.
+    pub cells: Vec<Cell>,
+}
+
+/// Whether a record's second word heads an overflow list.
+#[inline]
+pub(crate) fn overflows(second: u32) -> bool {
+    second != NONE && second & OVERFLOW != 0
 }
 
 impl Grid {
@@ -202,7 +224,7 @@ impl Grid {
         let cells = axes[0].n as usize * axes[1].n as usize;
         Self {
             axes,
-            head: vec![NONE; cells],
+            cells: vec![[NONE; 2]; cells],
         }
     }
 
@@ -225,8 +247,31 @@ impl Grid {
         c[1] * self.nx() + c[0]
     }
 
-    /// Puts disc `i` at the front of `cell`'s list. `links` holds each disc's [`Link`],
-    /// alone or inside a larger per-disc record.
+    /// Empties every cell.
+    pub fn clear(&mut self) {
+        self.cells.fill([NONE; 2]);
+    }
+
+    /// Calls `f` with each disc of `cell` (the record's, then the overflow list's).
+    #[inline]
+    pub fn for_each_in<V, F: FnMut(u32)>(&self, discs: &[Particle<V>], cell: usize, mut f: F) {
+        let [a, b] = self.cells[cell];
+        if a != NONE {
+            f(a);
+        }
+        if overflows(b) {
+            let mut j = b & !OVERFLOW;
+            while j != NONE {
+                f(j);
+                j = discs[j as usize].link;
+            }
+        } else if b != NONE {
+            f(b);
+        }
+    }
+
+    /// Puts disc `i` into `cell`. `links` holds each disc's [`Link`], alone or inside a
+    /// larger per-disc record.
     #[inline]
     pub fn insert<L: BorrowMut<Link>, V>(
         &mut self,
@@ -235,18 +280,30 @@ impl Grid {
         i: u32,
         cell: u32,
     ) {
-        let h = self.head[cell as usize];
-        let l = links[i as usize].borrow_mut();
-        l.cell = cell;
-        l.prev = NONE;
-        discs[i as usize].link = h;
-        if h != NONE {
+        links[i as usize].borrow_mut().cell = cell;
+        let rec = &mut self.cells[cell as usize];
+        let [a, b] = *rec;
+        if a == NONE {
+            *rec = [i, NONE];
+        } else if b == NONE {
+            rec[1] = i;
+        } else if !overflows(b) {
+            // A third disc: `b` and `i` start the overflow list.
+            discs[b as usize].link = i;
+            links[b as usize].borrow_mut().prev = NONE;
+            discs[i as usize].link = NONE;
+            links[i as usize].borrow_mut().prev = b;
+            rec[1] = b | OVERFLOW;
+        } else {
+            let h = b & !OVERFLOW;
+            discs[i as usize].link = h;
+            links[i as usize].borrow_mut().prev = NONE;
             links[h as usize].borrow_mut().prev = i;
+            rec[1] = i | OVERFLOW;
         }
-        self.head[cell as usize] = i;
     }
 
-    /// Takes disc `i` out of its cell's list.
+    /// Takes disc `i` out of its cell.
     #[inline]
     pub fn remove<L: BorrowMut<Link>, V>(
         &mut self,
@@ -254,16 +311,37 @@ impl Grid {
         discs: &mut [Particle<V>],
         i: u32,
     ) {
-        let Link { cell, prev, .. } = *links[i as usize].borrow();
-        let next = discs[i as usize].link;
-        if prev == NONE {
-            self.head[cell as usize] = next;
+        let cell = links[i as usize].borrow().cell as usize;
+        let [a, b] = self.cells[cell];
+        if !overflows(b) {
+            // One or two in the record: the other (or nothing) stays.
+            self.cells[cell] = if a == i { [b, NONE] } else { [a, NONE] };
+            return;
+        }
+        let mut head = b & !OVERFLOW;
+        let mut first = a;
+        if a == i {
+            // The list's head takes `i`'s place in the record.
+            first = head;
+            head = discs[head as usize].link;
         } else {
-            discs[prev as usize].link = next;
+            let (prev, next) = (links[i as usize].borrow().prev, discs[i as usize].link);
+            if prev == NONE {
+                head = next;
+            } else {
+                discs[prev as usize].link = next;
+            }
+            if next != NONE {
+                links[next as usize].borrow_mut().prev = prev;
+            }
         }
-        if next != NONE {
-            links[next as usize].borrow_mut().prev = prev;
-        }
+        // The list had at least two discs, so `head` is one.
+        self.cells[cell] = if discs[head as usize].link == NONE {
+            [first, head]
+        } else {
+            links[head as usize].borrow_mut().prev = NONE;
+            [first, head | OVERFLOW]
+        };
     }
 }
 
@@ -271,6 +349,70 @@ impl Grid {
 #[allow(clippy::unwrap_used)]
 mod tests {
     use super::*;
+    use rand::Rng as _;
+
+    /// Discs put in and taken out of a few cells at random, crowding some past two: after
+    /// every step each cell lists exactly its discs, once each, and its record is in the form
+    /// its count calls for (a list only from three discs up).
+    #[test]
+    fn cell_records_and_overflow_lists_follow_every_insert_and_remove() {
+        let mut rng = edmd_core::init::rng(3);
+        let mut g = Grid::new(&Domain::periodic(30.0, 30.0), 2.0, 9);
+        let cells = g.cells.len();
+        let n = 40;
+        let mut discs: Vec<Particle<f64>> = (0..n).map(|_| Particle::new(0.0, 0.0)).collect();
+        let link = Link {
+            cell: 0,
+            prev: NONE,
+            serial: 0,
+            face: 0,
+        };
+        let mut links = vec![link; n];
+        let mut home: Vec<Option<u32>> = vec![None; n];
+        let (mut crowded, mut emptied) = (0, 0);
+        for _ in 0..20_000 {
+            let i = rng.random_range(0..n);
+            match home[i] {
+                Some(_) if rng.random::<f64>() < 0.5 => {
+                    g.remove(&mut links, &mut discs, i as u32);
+                    home[i] = None;
+                }
+                Some(_) => {
+                    // A move, as a crossing makes it.
+                    g.remove(&mut links, &mut discs, i as u32);
+                    let c = rng.random_range(0..cells) as u32;
+                    g.insert(&mut links, &mut discs, i as u32, c);
+                    home[i] = Some(c);
+                }
+                None => {
+                    let c = rng.random_range(0..cells) as u32;
+                    g.insert(&mut links, &mut discs, i as u32, c);
+                    home[i] = Some(c);
+                }
+            }
+            for c in 0..cells {
+                let mut listed = Vec::new();
+                g.for_each_in(&discs, c, |j| listed.push(j));
+                listed.sort_unstable();
+                let want: Vec<u32> = (0..n as u32)
+                    .filter(|&j| home[j as usize] == Some(c as u32))
+                    .collect();
+                assert_eq!(listed, want, "cell {c}");
+                let [a, b] = g.cells[c];
+                match want.len() {
+                    0 => assert_eq!([a, b], [NONE; 2]),
+                    1 => assert_eq!(b, NONE),
+                    2 => assert!(a != NONE && b != NONE && !overflows(b)),
+                    _ => {
+                        assert!(overflows(b));
+                        crowded += 1;
+                    }
+                }
+                emptied += usize::from(want.is_empty());
+            }
+        }
+        assert!(crowded > 10_000 && emptied > 2_000, "{crowded} {emptied}");
+    }
 
     #[test]
     fn short_periodic_axes_fall_back_to_one_cell_with_images() {
@@ -288,7 +430,7 @@ mod tests {
     #[test]
     fn the_cell_count_is_capped_in_a_dilute_box() {
         let g = Grid::new(&Domain::walls(1e4, 1e4), 2.0, 100);
-        assert!(g.head.len() <= 100);
+        assert!(g.cells.len() <= 100);
         assert!(g.axes[0].side >= 2.0);
     }
 
