@@ -202,7 +202,7 @@ struct Batch {
 }
 
 /// The candidates' states as the walk found them.
-#[derive(Clone)]
+#[derive(Clone, Default)]
 struct Candidates {
     x: Column,
     y: Column,
@@ -217,40 +217,12 @@ struct Candidates {
 
 /// What [`Batch::settle`] works out for each candidate: the pair's common clock and its
 /// [`Approach`].
-#[derive(Clone)]
+#[derive(Clone, Default)]
 struct Worked {
     t0: Column,
     b: Column,
     c: Column,
     disc: Column,
-}
-
-impl Default for Candidates {
-    fn default() -> Self {
-        let z = [0.0; BATCH];
-        Self {
-            x: z,
-            y: z,
-            vx: z,
-            vy: z,
-            t: z,
-            sx: z,
-            sy: z,
-            j: [0; BATCH],
-        }
-    }
-}
-
-impl Default for Worked {
-    fn default() -> Self {
-        let z = [0.0; BATCH];
-        Self {
-            t0: z,
-            b: z,
-            c: z,
-            disc: z,
-        }
-    }
 }
 
 impl std::fmt::Debug for Batch {
