@@ -232,10 +232,11 @@ impl std::fmt::Debug for Batch {
 }
 
 impl Batch {
-    /// Writes candidate `j` (disc `d`, seen through the image shift `sx`, `sy`) into row `k`.
-    #[inline]
+    /// Writes candidate `j` (disc `d`, seen through the image shift `sx`, `sy`) into row `k`:
+    /// the tests' way to fill a batch without a grid.
+    #[cfg(test)]
     fn put(&mut self, k: usize, d: &Disc, sx: f64, sy: f64, j: u32) {
-        // `k < BATCH` always (the caller settles a full batch); the masks drop the checks.
+        // `k < BATCH` (the tests fill rows 0 .. BATCH); the mask drops the checks.
         let k = k % BATCH;
         let p = &mut self.put;
         p.x[k] = d.r.x;
@@ -258,6 +259,18 @@ impl Batch {
         if SHIFTED {
             p.sx[k..k + 2].fill(sx);
             p.sy[k..k + 2].fill(sy);
+        }
+    }
+
+    /// Row `k` names disc `j`; with `SHIFTED`, it takes its cell's image shift (the crowded
+    /// cells' path: [`Batch::cell`] for one disc).
+    #[inline]
+    fn row<const SHIFTED: bool>(&mut self, k: usize, j: u32, sx: f64, sy: f64) {
+        let p = &mut self.put;
+        p.j[k] = j;
+        if SHIFTED {
+            p.sx[k] = sx;
+            p.sy[k] = sy;
         }
     }
 
@@ -544,9 +557,10 @@ impl<R: CollisionRule> Discs<R> {
         self
     }
 
-    /// Stores the discs cell by cell, row by row of cells, each cell's discs in their list
-    /// order: every per-disc array (and the rule's history, and through `swap` the caller's
-    /// per-particle records) follows by swaps, in place; the cell lists are rebuilt (each disc
+    /// Stores the discs cell by cell, row by row of cells, each cell's discs in the order
+    /// [`Grid::for_each_in`] gives: every per-disc array (and the rule's history, and through
+    /// `swap` the caller's per-particle records) follows by swaps, in place; the cells are
+    /// rebuilt (each disc
     /// keeps its recorded cell and crossing serial, so the events stay the same) and the kept
     /// pairs, which name old indices, are dropped.
     fn store_by_cell<F: FnMut(usize, usize)>(&mut self, mut swap: F) {
@@ -658,7 +672,7 @@ impl<R: CollisionRule> Discs<R> {
     pub fn memory_bytes(&self) -> usize {
         self.discs.capacity() * std::mem::size_of::<Disc>()
             + self.slots.capacity() * std::mem::size_of::<Slot>()
-            + self.grid.cells.capacity() * std::mem::size_of::<crate::grid::Cell>()
+            + self.grid.cells.capacity() * std::mem::size_of::<crate::grid::CellRecord>()
             + (self.ids.capacity() + self.place.capacity() + self.order.capacity())
                 * std::mem::size_of::<u32>()
     }
@@ -951,7 +965,7 @@ impl<R: CollisionRule> Discs<R> {
                             batch.finish::<SHIFTED, F>(discs, me, self.sigma, n, i, f);
                             n = 0;
                         }
-                        batch.put(n, &discs[j as usize], sx, sy, j);
+                        batch.row::<SHIFTED>(n, j, sx, sy);
                         n += 1;
                     });
                 }
@@ -1211,7 +1225,7 @@ impl<R: CollisionRule> Model for Discs<R> {
     /// Three steps, one per event of look-ahead, each reading only what the step before
     /// brought in: the event's discs and slots; the three rows of cell records around each of
     /// its discs; the first disc of each of those nine cells (the walks then wait for at most
-    /// the rest of each list).
+    /// the second of each record, and a crowded cell's overflow list).
     #[inline]
     fn prefetch(&self, e: &Event, ahead: usize) {
         use edmd_core::hint::prefetch;

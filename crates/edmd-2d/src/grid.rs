@@ -2,11 +2,12 @@
 //! discs, so that a disc's candidate partners are the discs of the 3 × 3 cells around its own
 //! and moving a disc between cells is O(1).
 //!
-//! A cell's record holds up to two discs ([`Cell`]); a cell of three or more keeps one of them
+//! A cell's record holds up to two discs ([`CellRecord`]); a cell of three or more keeps one of them
 //! there and the rest in an intrusive doubly-linked overflow list. A walk copies the record
 //! and moves on by the count (two compares), with no branch on where a list ends — a coin toss
-//! per cell in a dense fluid (at φ = 0.6 a cell holds 0, 1 or 2 discs about equally often),
-//! which cost more than everything else the walk does (docs/performance.md, "Ninth round").
+//! per cell in a dense fluid (at φ = 0.6 a cell holds 0, 1 or 2 discs, 0.77 on average):
+//! 31.8 → 18.4 simulated mispredictions a collision at 10⁴ discs (docs/performance.md,
+//! "Ninth round").
 //! Eight bytes a cell keep the memory within the budget at every density (at φ = 0.3 there are
 //! 2.6 cells a disc).
 
@@ -181,14 +182,14 @@ pub(crate) const OVERFLOW: u32 = 1 << 31;
 
 /// A cell's record: `[NONE, NONE]` empty, `[a, NONE]` one disc, `[a, b]` two, and
 /// `[a, h | OVERFLOW]` three or more — `a` and the overflow list that `h` heads.
-pub(crate) type Cell = [u32; 2];
+pub(crate) type CellRecord = [u32; 2];
 
 /// The cell list.
 #[derive(Debug, Clone)]
 pub(crate) struct Grid {
     pub axes: [Axis; 2],
     /// Each cell's record.
-    pub cells: Vec<Cell>,
+    pub cells: Vec<CellRecord>,
 }
 
 /// Whether a record's second word heads an overflow list.

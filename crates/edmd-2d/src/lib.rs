@@ -6,8 +6,8 @@
 //! ## Architecture
 //! - [`Discs`] implements [`edmd_core::Model`] and [`edmd_core::runner::Engine`]. It is generic
 //!   over the collision rule, so an elastic scene is compiled without any trace of inelasticity.
-//! - Candidate partners come from a cell list (cells at least one diameter wide, intrusive
-//!   doubly-linked lists). Crossing a cell face is an event that changes only the membership:
+//! - Candidate partners come from a cell list (cells at least one diameter wide, each a
+//!   two-disc record with an overflow list for fuller cells). Crossing a cell face is an event that changes only the membership:
 //!   it keeps the disc's collision counter, is validated by its own crossing serial, and adds
 //!   only the pairs with the row or column of cells that has just become adjacent.
 //! - Periodic axes keep every centre in [0, L] with *wrap events* at the exact box edge, so the
