@@ -9,7 +9,7 @@
 //! Every bucket holds a single time range, so events leave in exactly the order of
 //! [`crate::Event`]: the sequence is bit-identical to the other schedulers'.
 
-use crate::event::Event;
+use crate::event::{Event, EventKind};
 use crate::model::{Model, Outcome};
 use crate::scheduler::{earliest, Scheduler};
 
@@ -28,32 +28,77 @@ const CURRENT: Place = u32::MAX - 1;
 /// Beyond the ring.
 const OVERFLOW: Place = u32::MAX - 2;
 
-/// Everything the queue keeps of one particle, in one record: placing or moving an entry
-/// touches one or two cache lines instead of one per array (measured: ×1.4 at N = 10⁵).
+/// Everything the queue keeps of one particle but its entry's kind, in one record of half a
+/// cache line: placing or moving an entry touches one line instead of one per array
+/// (measured: ×1.4 at N = 10⁵), and the records of a large system take a third less of the
+/// cache than whole [`Event`]s with their links did (48 bytes; padded to 64 instead, a
+/// 10⁵-bead chain took 11 % longer a collision).
+///
+/// The entry is stored without its particle: `other` is the pair's partner (pairs) or the
+/// wall or face number (other kinds, whose particle is `i`), and a pair's order (`i < j`)
+/// says which of the two the particle is — see [`Node::event`].
 #[derive(Debug, Clone, Copy)]
+#[repr(align(32))]
 struct Node {
-    /// The particle's earliest predicted event.
-    entry: Event,
-    /// Intrusive list links (ring bucket or overflow).
+    /// The entry's time (∞: no entry).
+    time: f64,
+    /// The partner, or the wall or face number.
+    other: u32,
+    /// The event's counters, as it has them.
+    count_i: u32,
+    count_j: u32,
+    /// Intrusive list link (ring bucket or overflow).
     next: u32,
+    /// The previous entry of its list, or its position in the current bucket's heap (an entry
+    /// is in one or the other).
     prev: u32,
-    /// Position in the current bucket's heap (while `place == CURRENT`).
-    heap_pos: u32,
     place: Place,
 }
 
 const EMPTY_NODE: Node = Node {
-    entry: crate::scheduler::NEVER,
+    time: f64::INFINITY,
+    other: NONE,
+    count_i: 0,
+    count_j: 0,
     next: NONE,
     prev: NONE,
-    heap_pos: 0,
     place: NOWHERE,
 };
+
+impl Node {
+    /// Particle `p`'s entry `e` (one of `p`'s events, or [`Event::NEVER`]).
+    #[inline]
+    fn store(&mut self, p: u32, e: &Event) {
+        debug_assert!(e.time == f64::INFINITY || e.i == p || e.j == p);
+        self.time = e.time;
+        // The one of `i`, `j` that is not `p` (`j` when both are: no pair has i = j).
+        self.other = e.i ^ e.j ^ p;
+        self.count_i = e.count_i;
+        self.count_j = e.count_j;
+    }
+
+    /// Particle `p`'s entry, of kind `kind`, as the event it was.
+    #[inline]
+    fn event(&self, p: u32, kind: EventKind) -> Event {
+        let pair = kind == EventKind::Pair;
+        Event {
+            time: self.time,
+            i: if pair { p.min(self.other) } else { p },
+            j: if pair { p.max(self.other) } else { self.other },
+            kind,
+            count_i: self.count_i,
+            count_j: self.count_j,
+        }
+    }
+}
 
 /// The calendar queue; see the module docs.
 #[derive(Debug, Clone, Default)]
 pub struct CalendarQueue {
     nodes: Vec<Node>,
+    /// Each entry's kind, beside the records (one byte a particle; read when an entry is
+    /// handed out and when two times tie).
+    kinds: Vec<EventKind>,
     heads: Vec<u32>,
     overflow: u32,
     overflow_min: u64,
@@ -135,15 +180,30 @@ impl CalendarQueue {
 
     // ---- the current bucket: an indexed binary heap ----
 
+    /// Particle `p`'s entry.
+    #[inline]
+    fn entry(&self, p: u32) -> Event {
+        self.nodes[p as usize].event(p, self.kinds[p as usize])
+    }
+
+    /// Whether `a`'s entry comes before `b`'s in the event order: the times decide but for an
+    /// exact tie (or a NaN), which the whole events settle.
     #[inline]
     fn less(&self, a: u32, b: u32) -> bool {
-        self.nodes[a as usize].entry < self.nodes[b as usize].entry
+        let (ta, tb) = (self.nodes[a as usize].time, self.nodes[b as usize].time);
+        if ta < tb {
+            true
+        } else if ta > tb {
+            false
+        } else {
+            self.entry(a) < self.entry(b)
+        }
     }
 
     #[inline]
     fn heap_place(&mut self, k: usize, p: u32) {
         self.current[k] = p;
-        self.nodes[p as usize].heap_pos = k as u32;
+        self.nodes[p as usize].prev = k as u32;
     }
 
     fn sift_up(&mut self, mut k: usize) {
@@ -197,7 +257,7 @@ impl CalendarQueue {
     }
 
     fn heap_remove(&mut self, p: u32) {
-        let k = self.nodes[p as usize].heap_pos as usize;
+        let k = self.nodes[p as usize].prev as usize;
         let last = self.current.pop().unwrap_or(NONE);
         if k < self.current.len() {
             // The last entry fills the hole: it goes up if it beats the hole's parent, else
@@ -228,13 +288,13 @@ impl CalendarQueue {
     }
 
     fn attach(&mut self, p: u32) {
-        let k = self.index_of(self.nodes[p as usize].entry.time);
+        let k = self.index_of(self.nodes[p as usize].time);
         self.attach_at(p, k);
     }
 
     /// [`CalendarQueue::attach`] with the bucket index of the entry's time already computed.
     fn attach_at(&mut self, p: u32, k: u64) {
-        if self.nodes[p as usize].entry.time == f64::INFINITY {
+        if self.nodes[p as usize].time == f64::INFINITY {
             self.nodes[p as usize].place = NOWHERE;
             return;
         }
@@ -254,7 +314,7 @@ impl CalendarQueue {
         }
     }
 
-    #[inline]
+    #[inline(always)]
     fn set(&mut self, p: usize, e: Event) {
         // In a large system the new bucket's head is a miss: asked for first, it overlaps the
         // misses of the removal instead of following them.
@@ -263,7 +323,8 @@ impl CalendarQueue {
             crate::hint::prefetch(&self.heads, (k & self.mask) as usize);
         }
         self.detach(p as u32);
-        self.nodes[p].entry = e;
+        self.nodes[p].store(p as u32, &e);
+        self.kinds[p] = e.kind;
         self.attach_at(p as u32, k);
     }
 
@@ -329,16 +390,15 @@ impl CalendarQueue {
         let kids = &self.current[1.min(self.current.len())..3.min(self.current.len())];
         for &q in kids {
             got += 1;
-            model.prefetch(&self.nodes[q as usize].entry, got);
+            model.prefetch(&self.entry(q), got);
         }
         let mut b = self.bucket + 1;
         while got < depth && b <= self.bucket + depth as u64 {
             let mut q = self.heads[(b & self.mask) as usize];
             while q != NONE && got < depth {
                 got += 1;
-                let node = &self.nodes[q as usize];
-                model.prefetch(&node.entry, got);
-                q = node.next;
+                model.prefetch(&self.entry(q), got);
+                q = self.nodes[q as usize].next;
             }
             b += 1;
         }
@@ -359,10 +419,15 @@ impl<M: Model> Scheduler<M> for CalendarQueue {
         // The particles' nodes and the spare in one allocation: pushing the spare onto an
         // exactly sized vector would reallocate, and the peak RSS would hold both copies.
         self.nodes.reserve_exact(n + 1);
-        self.nodes.extend((0..n).map(|p| Node {
-            entry: earliest(model, p),
-            ..EMPTY_NODE
-        }));
+        self.kinds.clear();
+        self.kinds.reserve_exact(n);
+        for p in 0..n {
+            let e = earliest(model, p);
+            let mut node = EMPTY_NODE;
+            node.store(p as u32, &e);
+            self.nodes.push(node);
+            self.kinds.push(e.kind);
+        }
         self.nodes.push(EMPTY_NODE);
         // The earliest finite time and the mean look-ahead from it, without a scratch vector:
         // a rebuild happens at every time-origin move, inside the event loop, which allocates
@@ -370,7 +435,7 @@ impl<M: Model> Scheduler<M> for CalendarQueue {
         let times = || {
             self.nodes[..n]
                 .iter()
-                .map(|node| node.entry.time)
+                .map(|node| node.time)
                 .filter(|t| t.is_finite())
         };
         let now = times().fold(f64::INFINITY, f64::min);
@@ -414,7 +479,7 @@ impl<M: Model> Scheduler<M> for CalendarQueue {
                 return None;
             }
             let p = self.current[0] as usize;
-            let e = self.nodes[p].entry;
+            let e = self.entry(p as u32);
             if !model.is_current(&e) {
                 let fresh = earliest(model, p);
                 self.set(p, fresh);
@@ -453,5 +518,40 @@ impl<M: Model> Scheduler<M> for CalendarQueue {
 
     fn name(&self) -> &'static str {
         "calendar queue"
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_node_gives_back_every_field_of_the_entry_it_stores() {
+        // A particle's entries: pairs with it first and second (the extremes of the indices
+        // included), walls and crossings with their codes and serials.
+        let p = 7u32;
+        let mut entries = Vec::new();
+        for q in [0u32, 6, 8, u32::MAX - 1] {
+            entries.push(Event::pair(1.5, p as usize, 3, q as usize, u32::MAX));
+        }
+        entries.push(Event::wall(2.0, p as usize, 9, 3));
+        let mut crossing = Event::crossing(0.25, p as usize, 4, 6);
+        crossing.count_j = 12_345;
+        entries.push(crossing);
+        for e in entries {
+            let mut node = EMPTY_NODE;
+            node.store(p, &e);
+            let back = node.event(p, e.kind);
+            assert_eq!(
+                (back.time.to_bits(), back.i, back.j, back.kind),
+                (e.time.to_bits(), e.i, e.j, e.kind),
+                "{e:?}"
+            );
+            assert_eq!(
+                (back.count_i, back.count_j),
+                (e.count_i, e.count_j),
+                "{e:?}"
+            );
+        }
     }
 }

@@ -165,10 +165,7 @@ struct Slot {
     p: u32,
 }
 
-/// "No event" ([`Event::NEVER`]).
-pub(crate) const NEVER: Event = Event::NEVER;
-
-/// The earliest event of particle `p` (or [`NEVER`]): the one entry per particle that the
+/// The earliest event of particle `p` (or [`Event::NEVER`]): the one entry per particle that the
 /// earliest-event schedulers keep ([`Model::earliest`]).
 #[inline]
 pub(crate) fn earliest<M: Model>(model: &M, p: usize) -> Event {
