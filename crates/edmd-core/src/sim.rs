@@ -214,7 +214,7 @@ impl CollapseDetector {
             .then(|| (u64::from(s.count), now - s.start))
     }
 
-    #[inline]
+    #[inline(always)]
     fn record(&mut self, now: f64, e: &Event) -> Option<(u64, f64)> {
         // `pos` is even and below 64: masked so, both stores need no bounds check.
         let pos = self.pos & 62;
@@ -240,6 +240,13 @@ impl CollapseDetector {
         if self.count < self.window {
             return None;
         }
+        self.window_end(now)
+    }
+
+    /// The end of a window of events (every `window` of them): whether the time it spanned
+    /// says the run has stalled. Out of line: the event loop keeps only the count.
+    #[inline(never)]
+    fn window_end(&mut self, now: f64) -> Option<(u64, f64)> {
         let span = now - self.start;
         let frozen = span <= 64.0 * f64::EPSILON * now.abs();
         self.frozen = if frozen { self.frozen + self.window } else { 0 };
