@@ -71,7 +71,8 @@ impl Node {
     fn store(&mut self, p: u32, e: &Event) {
         debug_assert!(e.time == f64::INFINITY || e.i == p || e.j == p);
         self.time = e.time;
-        // The one of `i`, `j` that is not `p` (`j` when both are: no pair has i = j).
+        // The one of `i`, `j` that is not `p` (`j` when both are: a wall or face numbered as
+        // the particle; a pair never has i = j).
         self.other = e.i ^ e.j ^ p;
         self.count_i = e.count_i;
         self.count_j = e.count_j;
