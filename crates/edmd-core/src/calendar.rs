@@ -315,6 +315,8 @@ impl CalendarQueue {
         }
     }
 
+    /// Replaces particle `p`'s entry with `e`. Always inlined: once the node's packing made it
+    /// longer the compiler called it, +40 instructions a collision in 1D.
     #[inline(always)]
     fn set(&mut self, p: usize, e: Event) {
         // In a large system the new bucket's head is a miss: asked for first, it overlaps the
