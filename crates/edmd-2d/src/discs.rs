@@ -225,6 +225,18 @@ struct Worked {
     disc: Column,
 }
 
+impl Candidates {
+    /// Row `k` takes disc `d`'s state (`k < BATCH`).
+    #[inline]
+    fn state(&mut self, k: usize, d: &Disc) {
+        self.x[k] = d.r.x;
+        self.y[k] = d.r.y;
+        self.vx[k] = d.v.x;
+        self.vy[k] = d.v.y;
+        self.t[k] = d.t;
+    }
+}
+
 impl std::fmt::Debug for Batch {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.write_str("Batch { .. }")
@@ -239,11 +251,7 @@ impl Batch {
         // `k < BATCH` (the tests fill rows 0 .. BATCH); the mask drops the checks.
         let k = k % BATCH;
         let p = &mut self.put;
-        p.x[k] = d.r.x;
-        p.y[k] = d.r.y;
-        p.vx[k] = d.v.x;
-        p.vy[k] = d.v.y;
-        p.t[k] = d.t;
+        p.state(k, d);
         p.sx[k] = sx;
         p.sy[k] = sy;
         p.j[k] = j;
@@ -280,11 +288,7 @@ impl Batch {
         let p = &mut self.put;
         for k in 0..n.min(BATCH) {
             let d = &discs[p.j[k] as usize];
-            p.x[k] = d.r.x;
-            p.y[k] = d.r.y;
-            p.vx[k] = d.v.x;
-            p.vy[k] = d.v.y;
-            p.t[k] = d.t;
+            p.state(k, d);
         }
     }
 
