@@ -885,7 +885,30 @@ impl<R: CollisionRule> Discs<R> {
         // stay 0 otherwise, and the walk writes none. (The bits of every shift but their
         // signs, or-ed: no float compares, no branches.)
         let bits = xs.iter().chain(ys).fold(0, |b, &(_, s)| b | s.to_bits());
-        if bits << 1 != 0 {
+        let shifted = bits << 1 != 0;
+        // The usual shapes with their lengths known, so that each walk unrolls into straight
+        // code (3 × 3 cells for a full prediction away from walls, a line of 3 after a
+        // crossing): ~100 instructions fewer a collision, and no branch on the loop counts.
+        match (xs.len(), ys.len()) {
+            (3, 3) => self.walk_shifted(shifted, i, &xs[..3], &ys[..3], f),
+            (1, 3) => self.walk_shifted(shifted, i, &xs[..1], &ys[..3], f),
+            (3, 1) => self.walk_shifted(shifted, i, &xs[..3], &ys[..1], f),
+            _ => self.walk_shifted(shifted, i, xs, ys, f),
+        }
+    }
+
+    /// [`Discs::walk`] with `SHIFTED` from `shifted`; always inlined, so that the walk sees
+    /// the lengths of `xs` and `ys` that [`Discs::for_each_contact`] knows.
+    #[inline(always)]
+    fn walk_shifted<F: FnMut(f64, usize, usize)>(
+        &self,
+        shifted: bool,
+        i: usize,
+        xs: &[Near],
+        ys: &[Near],
+        f: &mut F,
+    ) {
+        if shifted {
             self.walk::<true, F>(i, xs, ys, f);
         } else {
             self.walk::<false, F>(i, xs, ys, f);
@@ -894,7 +917,7 @@ impl<R: CollisionRule> Discs<R> {
 
     /// [`Discs::for_each_contact`] for cells all without (`SHIFTED = false`) or some with
     /// image shifts.
-    #[inline]
+    #[inline(always)]
     fn walk<const SHIFTED: bool, F: FnMut(f64, usize, usize)>(
         &self,
         i: usize,
