@@ -31,7 +31,7 @@
 //! ([`Discs::with_renumbering`]).
 
 use crate::geometry::{Boundary, Domain, Vec2, WALL_NAMES};
-use crate::grid::{overflows, AxisMode, Grid, Link, Near, NONE, OVERFLOW};
+use crate::grid::{AxisMode, Grid, Link, Near, NONE, OVERFLOW};
 use crate::system::System;
 use edmd_core::kinematics::{contact_time, later, normal_kick, Approach};
 use edmd_core::model::permute_by_swaps;
@@ -937,11 +937,12 @@ impl<R: CollisionRule> Discs<R> {
             edmd_core::hint::prefetch(cells, (cy * nx + xs[0].0) as usize);
         }
         // At most nine cells of at most two rows each: the batch has room for all, so this
-        // loop neither settles nor calls anything. Cells with an overflow list (rare where
-        // cells are smallest) are noted, one bit each, and walked after.
+        // loop neither settles nor calls anything, nor branches. A record whose second word
+        // heads an overflow list (rare where cells are smallest) is copied like the others;
+        // `heads` notes it (`second + 1` has bit 31 set exactly then: disc indices are below
+        // 2³¹ − 1 and NONE + 1 is 0), and such a walk starts again on the crowded path.
         let mut n = 0;
-        let mut crowded = 0u32;
-        let mut k = 0;
+        let mut heads = 0u32;
         for &(cy, sy) in ys {
             let row = cy * nx;
             for &(cx, sx) in xs {
@@ -949,27 +950,23 @@ impl<R: CollisionRule> Discs<R> {
                 // shift 0, at separation and relative velocity exactly 0, which is no
                 // approach (`b = 0`), so it is never reported.
                 let rec = cells[(row + cx) as usize];
-                if overflows(rec[1]) {
-                    crowded |= 1 << k;
-                } else {
-                    batch.cell::<SHIFTED>(n, rec, sx, sy);
-                    n += usize::from(rec[0] != NONE) + usize::from(rec[1] != NONE);
-                }
-                k += 1;
+                heads |= rec[1].wrapping_add(1);
+                batch.cell::<SHIFTED>(n, rec, sx, sy);
+                // The discs in the record: a word counts unless it is NONE (bit 31 set; an
+                // overflow head too, whose walk is dropped).
+                n += 2 - (rec[0] >> 31) as usize - (rec[1] >> 31) as usize;
             }
         }
-        if crowded != 0 {
-            self.walk_crowded::<SHIFTED, F>(batch, &me, i, xs, ys, crowded, n, f);
+        if heads & OVERFLOW != 0 {
+            self.walk_crowded::<SHIFTED, F>(batch, &me, i, xs, ys, f);
         } else {
             batch.finish::<SHIFTED, F>(discs, &me, self.sigma, n, i, f);
         }
     }
 
-    /// The end of a [`Discs::walk`] that noted cells with overflow lists (`crowded`, a bit
-    /// per cell in walk order): their discs join the `n` rows already written, settling
-    /// whenever the batch fills.
+    /// [`Discs::walk`] again, for cells some of which have overflow lists: every disc of every
+    /// cell, settling whenever the batch fills.
     #[inline(never)]
-    #[allow(clippy::too_many_arguments)]
     fn walk_crowded<const SHIFTED: bool, F: FnMut(f64, usize, usize)>(
         &self,
         batch: &mut Batch,
@@ -977,26 +974,21 @@ impl<R: CollisionRule> Discs<R> {
         i: usize,
         xs: &[Near],
         ys: &[Near],
-        crowded: u32,
-        mut n: usize,
         f: &mut F,
     ) {
         let discs = &self.discs[..];
-        let mut k = 0;
+        let mut n = 0;
         for &(cy, sy) in ys {
             for &(cx, sx) in xs {
-                if crowded & (1 << k) != 0 {
-                    let cell = self.grid.join([cx, cy]) as usize;
-                    self.grid.for_each_in(discs, cell, |j| {
-                        if n == BATCH {
-                            batch.finish::<SHIFTED, F>(discs, me, self.sigma, n, i, f);
-                            n = 0;
-                        }
-                        batch.row::<SHIFTED>(n, j, sx, sy);
-                        n += 1;
-                    });
-                }
-                k += 1;
+                let cell = self.grid.join([cx, cy]) as usize;
+                self.grid.for_each_in(discs, cell, |j| {
+                    if n == BATCH {
+                        batch.finish::<SHIFTED, F>(discs, me, self.sigma, n, i, f);
+                        n = 0;
+                    }
+                    batch.row::<SHIFTED>(n, j, sx, sy);
+                    n += 1;
+                });
             }
         }
         batch.finish::<SHIFTED, F>(discs, me, self.sigma, n, i, f);
