@@ -4,7 +4,7 @@
 //!
 //! A cell's record holds up to two discs ([`CellRecord`]); a cell of three or more keeps one of them
 //! there and the rest in an intrusive doubly-linked overflow list. A walk copies the record
-//! and moves on by the count (two compares), with no branch on where a list ends — a coin toss
+//! and moves on by the count (two shifts), with no branch on where a list ends — a coin toss
 //! per cell in a dense fluid (at φ = 0.6 a cell holds 0, 1 or 2 discs, 0.77 on average):
 //! 31.8 → 18.4 simulated mispredictions a collision at 10⁴ discs (docs/performance.md,
 //! "Ninth round").
