@@ -890,17 +890,17 @@ impl<R: CollisionRule> Discs<R> {
         // code (3 × 3 cells for a full prediction away from walls, a line of 3 after a
         // crossing): ~100 instructions fewer a collision, and no branch on the loop counts.
         match (xs.len(), ys.len()) {
-            (3, 3) => self.walk_shifted(shifted, i, &xs[..3], &ys[..3], f),
-            (1, 3) => self.walk_shifted(shifted, i, &xs[..1], &ys[..3], f),
-            (3, 1) => self.walk_shifted(shifted, i, &xs[..3], &ys[..1], f),
-            _ => self.walk_shifted(shifted, i, xs, ys, f),
+            (3, 3) => self.walk_shifted::<true, F>(shifted, i, &xs[..3], &ys[..3], f),
+            (1, 3) => self.walk_shifted::<false, F>(shifted, i, &xs[..1], &ys[..3], f),
+            (3, 1) => self.walk_shifted::<false, F>(shifted, i, &xs[..3], &ys[..1], f),
+            _ => self.walk_shifted::<false, F>(shifted, i, xs, ys, f),
         }
     }
 
     /// [`Discs::walk`] with `SHIFTED` from `shifted`; always inlined, so that the walk sees
     /// the lengths of `xs` and `ys` that [`Discs::for_each_contact`] knows.
     #[inline(always)]
-    fn walk_shifted<F: FnMut(f64, usize, usize)>(
+    fn walk_shifted<const OWN: bool, F: FnMut(f64, usize, usize)>(
         &self,
         shifted: bool,
         i: usize,
@@ -909,16 +909,17 @@ impl<R: CollisionRule> Discs<R> {
         f: &mut F,
     ) {
         if shifted {
-            self.walk::<true, F>(i, xs, ys, f);
+            self.walk::<true, OWN, F>(i, xs, ys, f);
         } else {
-            self.walk::<false, F>(i, xs, ys, f);
+            self.walk::<false, OWN, F>(i, xs, ys, f);
         }
     }
 
     /// [`Discs::for_each_contact`] for cells all without (`SHIFTED = false`) or some with
-    /// image shifts.
+    /// image shifts. With `OWN`, the cells are the 3 × 3 around disc `i`'s own (a full
+    /// prediction), and the middle one's record is copied without `i`.
     #[inline(always)]
-    fn walk<const SHIFTED: bool, F: FnMut(f64, usize, usize)>(
+    fn walk<const SHIFTED: bool, const OWN: bool, F: FnMut(f64, usize, usize)>(
         &self,
         i: usize,
         xs: &[Near],
@@ -941,16 +942,22 @@ impl<R: CollisionRule> Discs<R> {
         // heads an overflow list (rare where cells are smallest) is copied like the others;
         // `heads` notes it (`second + 1` has bit 31 set exactly then: disc indices are below
         // 2³¹ − 1 and NONE + 1 is 0), and such a walk starts again on the crowded path.
+        debug_assert!(!OWN || self.grid.join([xs[1].0, ys[1].0]) == self.slots[i].link.cell);
         let mut n = 0;
         let mut heads = 0u32;
-        for &(cy, sy) in ys {
+        for (y, &(cy, sy)) in ys.iter().enumerate() {
             let row = cy * nx;
-            for &(cx, sx) in xs {
-                // Disc `i` itself is not skipped: it meets itself in its own cell, with
-                // shift 0, at separation and relative velocity exactly 0, which is no
-                // approach (`b = 0`), so it is never reported.
-                let rec = cells[(row + cx) as usize];
+            for (x, &(cx, sx)) in xs.iter().enumerate() {
+                let mut rec = cells[(row + cx) as usize];
                 heads |= rec[1].wrapping_add(1);
+                if OWN && (x, y) == (1, 1) {
+                    // Disc `i`'s own cell: unless it is crowded (then `heads` says so and the
+                    // rows are dropped), `i` is one of its two words, and the other (a disc
+                    // or NONE) is `first ^ second ^ i`. One row fewer a full prediction; a
+                    // disc would not meet itself anyway (separation and relative velocity
+                    // exactly 0, no approach), so the events are the same.
+                    rec = [rec[0] ^ rec[1] ^ i as u32, NONE];
+                }
                 batch.cell::<SHIFTED>(n, rec, sx, sy);
                 // The discs in the record: a word counts unless it is NONE (bit 31 set; an
                 // overflow head too, whose walk is dropped).
