@@ -889,6 +889,8 @@ impl<R: CollisionRule> Discs<R> {
         // The usual shapes with their lengths known, so that each walk unrolls into straight
         // code (3 × 3 cells for a full prediction away from walls, a line of 3 after a
         // crossing): ~100 instructions fewer a collision, and no branch on the loop counts.
+        // Only a full prediction walks 3 × 3 cells, and always around the disc's own (the
+        // middle one), which the walk then leaves the disc out of (`OWN`).
         match (xs.len(), ys.len()) {
             (3, 3) => self.walk_shifted::<true, F>(shifted, i, &xs[..3], &ys[..3], f),
             (1, 3) => self.walk_shifted::<false, F>(shifted, i, &xs[..1], &ys[..3], f),
@@ -897,8 +899,8 @@ impl<R: CollisionRule> Discs<R> {
         }
     }
 
-    /// [`Discs::walk`] with `SHIFTED` from `shifted`; always inlined, so that the walk sees
-    /// the lengths of `xs` and `ys` that [`Discs::for_each_contact`] knows.
+    /// [`Discs::walk`] with `SHIFTED` from `shifted` (and `OWN` as given); always inlined, so
+    /// that the walk sees the lengths of `xs` and `ys` that [`Discs::for_each_contact`] knows.
     #[inline(always)]
     fn walk_shifted<const OWN: bool, F: FnMut(f64, usize, usize)>(
         &self,
