@@ -31,7 +31,7 @@
 //! ([`Discs::with_renumbering`]).
 
 use crate::geometry::{Boundary, Domain, Vec2, WALL_NAMES};
-use crate::grid::{AxisMode, Grid, Link, Near, NONE, OVERFLOW};
+use crate::grid::{head_mark, in_record, AxisMode, Grid, Link, Near, NONE, OVERFLOW};
 use crate::system::System;
 use edmd_core::kinematics::{contact_time, later, normal_kick, Approach};
 use edmd_core::model::permute_by_swaps;
@@ -942,8 +942,7 @@ impl<R: CollisionRule> Discs<R> {
         // At most nine cells of at most two rows each: the batch has room for all, so this
         // loop neither settles nor calls anything, nor branches. A record whose second word
         // heads an overflow list (rare where cells are smallest) is copied like the others;
-        // `heads` notes it (`second + 1` has bit 31 set exactly then: disc indices are below
-        // 2³¹ − 1 and NONE + 1 is 0), and such a walk starts again on the crowded path.
+        // `heads` notes it ([`head_mark`]), and such a walk starts again on the crowded path.
         debug_assert!(!OWN || self.grid.join([xs[1].0, ys[1].0]) == self.slots[i].link.cell);
         let mut n = 0;
         let mut heads = 0u32;
@@ -951,7 +950,7 @@ impl<R: CollisionRule> Discs<R> {
             let row = cy * nx;
             for (x, &(cx, sx)) in xs.iter().enumerate() {
                 let mut rec = cells[(row + cx) as usize];
-                heads |= rec[1].wrapping_add(1);
+                heads |= head_mark(rec[1]);
                 if OWN && (x, y) == (1, 1) {
                     // Disc `i`'s own cell: unless it is crowded (then `heads` says so and the
                     // rows are dropped), `i` is one of its two words, and the other (a disc
@@ -961,9 +960,7 @@ impl<R: CollisionRule> Discs<R> {
                     rec = [rec[0] ^ rec[1] ^ i as u32, NONE];
                 }
                 batch.cell::<SHIFTED>(n, rec, sx, sy);
-                // The discs in the record: a word counts unless it is NONE (bit 31 set; an
-                // overflow head too, whose walk is dropped).
-                n += 2 - (rec[0] >> 31) as usize - (rec[1] >> 31) as usize;
+                n += in_record(rec);
             }
         }
         if heads & OVERFLOW != 0 {

@@ -198,6 +198,22 @@ pub(crate) fn overflows(second: u32) -> bool {
     second != NONE && second & OVERFLOW != 0
 }
 
+/// A record's second word as a mark that can be or-ed over many records without a branch: its
+/// [`OVERFLOW`] bit is set exactly when the word heads an overflow list (`second + 1`: disc
+/// indices stay below 2³¹ − 1, and `NONE + 1` is 0).
+#[inline]
+pub(crate) fn head_mark(second: u32) -> u32 {
+    second.wrapping_add(1)
+}
+
+/// The discs a record names in its two words, counted without a branch: a word counts unless
+/// it is NONE (bit 31 set). An overflow head has bit 31 set too, so a crowded record counts as
+/// its first disc alone (a walk that finds one drops its rows, see [`head_mark`]).
+#[inline]
+pub(crate) fn in_record(rec: CellRecord) -> usize {
+    2 - (rec[0] >> 31) as usize - (rec[1] >> 31) as usize
+}
+
 impl Grid {
     /// A grid of cells at least a diameter `sigma` wide (with a tiny margin), at most
     /// `max_cells` in all (so memory stays O(N) in a dilute box).
