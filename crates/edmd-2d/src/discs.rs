@@ -1003,17 +1003,35 @@ impl<R: CollisionRule> Discs<R> {
     /// The earliest pair of disc `i` with the discs of the cells `xs` × `ys`, as
     /// `(time, lo, hi)` or `(∞, NONE, NONE)` ([`Discs::for_each_contact`], keeping only the
     /// minimum).
+    ///
+    /// With `INNER`, `xs` × `ys` are the 3 × 3 cells around `i`'s own from [`Axis::inner`]
+    /// (none shifted), walked directly: no dispatch on the shape or on shifts, and no call
+    /// (2 945 → 2 764 instructions a collision at 10⁴ discs, φ = 0.6; 3 628 → 3 447 at 0.3).
+    /// The lines of cells after a crossing gain only ~0.4 % so (measured): they keep the
+    /// dispatch.
+    ///
+    /// [`Axis::inner`]: crate::grid::Axis::inner
     #[inline]
-    fn pair_minimum(&self, i: usize, xs: &[Near], ys: &[Near]) -> (f64, u32, u32) {
+    fn pair_minimum<const INNER: bool>(
+        &self,
+        i: usize,
+        xs: &[Near],
+        ys: &[Near],
+    ) -> (f64, u32, u32) {
         let mut best = (f64::INFINITY, NONE, NONE);
-        self.for_each_contact(i, xs, ys, &mut |t, lo, hi| {
+        let mut f = |t, lo: usize, hi: usize| {
             let key = (t, lo as u32, hi as u32);
             // The tuple order written out: times are never NaN, and a float tuple compare
             // goes through `partial_cmp` for every candidate.
             if t < best.0 || (t == best.0 && (key.1, key.2) < (best.1, best.2)) {
                 best = key;
             }
-        });
+        };
+        if INNER {
+            self.walk::<false, true, _>(i, &xs[..3], &ys[..3], &mut f);
+        } else {
+            self.for_each_contact(i, xs, ys, &mut f);
+        }
         best
     }
 
@@ -1322,9 +1340,14 @@ impl<R: CollisionRule> Model for Discs<R> {
             return best;
         }
         let c = self.grid.split(self.slots[i].link.cell);
-        let (xs, nx) = axes[0].neighbours(c[0]);
-        let (ys, ny) = axes[1].neighbours(c[1]);
-        let pair = self.pair_minimum(i, &xs[..nx], &ys[..ny]);
+        let pair = match (axes[0].inner(c[0]), axes[1].inner(c[1])) {
+            (Some(xs), Some(ys)) => self.pair_minimum::<true>(i, &xs, &ys),
+            _ => {
+                let (xs, nx) = axes[0].neighbours(c[0]);
+                let (ys, ny) = axes[1].neighbours(c[1]);
+                self.pair_minimum::<false>(i, &xs[..nx], &ys[..ny])
+            }
+        };
         self.keep(i, pair);
         if let Some(e) = self.pair_event(pair) {
             best = e;
@@ -1362,9 +1385,9 @@ impl<R: CollisionRule> Model for Discs<R> {
             let (others, no) = self.grid.axes[o].neighbours(c[o]);
             let line = [b];
             let new = if a == 0 {
-                self.pair_minimum(i, &line, &others[..no])
+                self.pair_minimum::<false>(i, &line, &others[..no])
             } else {
-                self.pair_minimum(i, &others[..no], &line)
+                self.pair_minimum::<false>(i, &others[..no], &line)
             };
             // Times are never NaN: the tuple order written out, as in `pair_minimum`.
             if new.0 < pair.0 || (new.0 == pair.0 && (new.1, new.2) < (pair.1, pair.2)) {

@@ -108,6 +108,18 @@ impl Axis {
         }
     }
 
+    /// [`Axis::neighbours`] of a cell with a cell of the box on either side: `c − 1`, `c`,
+    /// `c + 1`, none shifted (on a periodic axis only the end cells' neighbours wrap).
+    /// `None` for an end cell and on an axis of fewer than three cells. Most predictions are
+    /// of such cells, and the walk given these arrays knows their length and that nothing is
+    /// shifted, with no branch on the mode or the edges.
+    #[inline]
+    pub fn inner(&self, c: u32) -> Option<[Near; 3]> {
+        // `c − 1 < n − 2`, wrapping at c = 0 and saturating for n < 2.
+        (c.wrapping_sub(1) < self.n.saturating_sub(2))
+            .then(|| [(c - 1, 0.0), (c, 0.0), (c + 1, 0.0)])
+    }
+
     /// The next cell up a periodic axis (a compare, not a `%`: this runs in every prediction).
     #[inline]
     fn up(&self, c: u32) -> u32 {
@@ -494,6 +506,43 @@ mod tests {
                     }
                 }
             }
+        }
+    }
+
+    #[test]
+    fn the_inner_cells_are_the_neighbours_of_every_cell_away_from_the_ends() {
+        // A prediction walks `inner`'s cells instead of `neighbours`' where there are any:
+        // they must be the same cells with the same shift bits, and there must be none at an
+        // end cell, on an axis of one or two cells, or with images.
+        for (len, boundary, cells) in [
+            (2.5, Boundary::Periodic, 1),
+            (4.5, Boundary::Walls, 1),
+            (4.5, Boundary::Walls, 2),
+            (6.1, Boundary::Periodic, 3),
+            (21.0, Boundary::Periodic, 10),
+            (21.0, Boundary::Walls, 10),
+        ] {
+            let ax = Axis::with_cells(len, boundary, cells);
+            let mut inner = 0;
+            for c in 0..ax.n {
+                let (near, k) = ax.neighbours(c);
+                match ax.inner(c) {
+                    Some(got) => {
+                        inner += 1;
+                        assert_eq!(k, 3, "L = {len}, cell {c}");
+                        let bits = |v: &[Near]| {
+                            v.iter().map(|&(n, s)| (n, s.to_bits())).collect::<Vec<_>>()
+                        };
+                        assert_eq!(bits(&got), bits(&near[..3]), "L = {len}, cell {c}");
+                    }
+                    None => assert!(
+                        c == 0 || c + 1 == ax.n || ax.n < 3,
+                        "L = {len}: cell {c} of {} is inner",
+                        ax.n
+                    ),
+                }
+            }
+            assert_eq!(inner, ax.n.saturating_sub(2), "L = {len}");
         }
     }
 }
