@@ -339,7 +339,7 @@ impl Batch {
                 c: w.c[k],
                 disc: w.disc[k],
             };
-            if let Some(dt) = a.time() {
+            if let Some(dt) = a.time_when_met() {
                 let j = self.put.j[k] as usize;
                 f(w.t0[k] + dt, i.min(j), i.max(j));
             }
@@ -1035,33 +1035,38 @@ impl<R: CollisionRule> Discs<R> {
         best
     }
 
-    /// Remembers `pair` (from [`Discs::pair_minimum`]) as disc `i`'s [`Reserve`].
+    /// Remembers `pair` (from [`Discs::pair_minimum`]) as disc `i`'s [`Reserve`], and returns
+    /// it as an event ([`Event::NEVER`] if there is none). One function, so that the partner
+    /// and the two counters are looked up once, and the event is built in the order the pair
+    /// already has (`lo < hi`).
     #[inline]
-    fn keep(&self, i: usize, (t, lo, hi): (f64, u32, u32)) {
-        let r = if lo == NONE {
-            Reserve {
+    fn keep(&self, i: usize, (t, lo, hi): (f64, u32, u32)) -> Event {
+        if lo == NONE {
+            self.slots[i].kept.set(Reserve {
                 time: f64::INFINITY,
                 partner: NONE,
                 count: 0,
-            }
-        } else {
-            let p = if lo as usize == i { hi } else { lo };
-            Reserve {
-                time: t,
-                partner: p,
-                count: self.discs[p as usize].count,
-            }
-        };
-        self.slots[i].kept.set(r);
-    }
-
-    /// The pair event `(time, lo, hi)` found by [`Discs::pair_minimum`], if any.
-    #[inline]
-    fn pair_event(&self, (t, lo, hi): (f64, u32, u32)) -> Option<Event> {
-        (lo != NONE).then(|| {
-            let (lo, hi) = (lo as usize, hi as usize);
-            Event::pair(t, lo, self.discs[lo].count, hi, self.discs[hi].count)
-        })
+            });
+            return Event::NEVER;
+        }
+        debug_assert!(lo < hi && (lo as usize == i || hi as usize == i));
+        let low = lo as usize == i;
+        let p = if low { hi } else { lo };
+        let (mine, theirs) = (self.discs[i].count, self.discs[p as usize].count);
+        self.slots[i].kept.set(Reserve {
+            time: t,
+            partner: p,
+            count: theirs,
+        });
+        let (count_i, count_j) = if low { (mine, theirs) } else { (theirs, mine) };
+        Event {
+            time: t,
+            i: lo,
+            j: hi,
+            kind: EventKind::Pair,
+            count_i,
+            count_j,
+        }
     }
 
     /// Disc `i`'s next boundary event (a wall or wrap ahead, or its next cell crossing) folded
@@ -1330,8 +1335,8 @@ impl<R: CollisionRule> Model for Discs<R> {
     /// pair, for the crossings that follow).
     fn earliest(&self, i: usize) -> Event {
         let axes = &self.grid.axes;
-        let mut best = Event::NEVER;
         if axes[0].mode == AxisMode::Images || axes[1].mode == AxisMode::Images {
+            let mut best = Event::NEVER;
             self.predict(i, &mut |e: Event| {
                 if e < best {
                     best = e;
@@ -1348,10 +1353,7 @@ impl<R: CollisionRule> Model for Discs<R> {
                 self.pair_minimum::<false>(i, &xs[..nx], &ys[..ny])
             }
         };
-        self.keep(i, pair);
-        if let Some(e) = self.pair_event(pair) {
-            best = e;
-        }
+        let mut best = self.keep(i, pair);
         self.boundary_minimum(i, c, &mut best);
         best
     }
@@ -1395,8 +1397,7 @@ impl<R: CollisionRule> Model for Discs<R> {
             }
         }
         // The minimum over everything `i` has seen stays a valid reserve for the next crossing.
-        self.keep(i, pair);
-        let mut best = self.pair_event(pair).unwrap_or(Event::NEVER);
+        let mut best = self.keep(i, pair);
         self.boundary_minimum(i, c, &mut best);
         best
     }

@@ -99,6 +99,19 @@ impl Approach {
         !(self.b >= 0.0) & ((self.c <= 0.0) | (self.disc >= 0.0))
     }
 
+    /// [`Approach::time`] of a pair that [`Approach::meets`], without the two tests `meets`
+    /// has already made (`b ≥ 0` and `disc < 0` cannot hold then): the same value, to the
+    /// bit. For a loop that keeps the candidates by `meets` first.
+    #[inline]
+    pub fn time_when_met(&self) -> Option<f64> {
+        debug_assert!(self.meets());
+        let Self { b, c, disc } = *self;
+        if c <= 0.0 {
+            return Some(0.0);
+        }
+        Some(c / (-b + disc.sqrt())).filter(|t| t.is_finite())
+    }
+
     /// The time to contact, as [`contact_time`] defines it.
     #[inline]
     pub fn time(&self) -> Option<f64> {
@@ -179,7 +192,7 @@ mod tests {
     /// for its time, so "does not meet" must mean "no contact" everywhere: receding, grazing,
     /// passing by, overlapped, at rest, at zero separation, and with NaN or infinite parts.
     #[test]
-    fn a_pair_that_does_not_meet_has_no_contact_time_and_the_split_keeps_the_bits() {
+    fn meeting_decides_the_contact_time_and_the_split_keeps_the_bits() {
         let values = [
             0.0,
             -0.0,
@@ -212,6 +225,11 @@ mod tests {
                         assert_eq!(t.map(f64::to_bits), whole.map(f64::to_bits), "{d:?} {u:?}");
                         if a.meets() {
                             met += 1;
+                            assert_eq!(
+                                a.time_when_met().map(f64::to_bits),
+                                t.map(f64::to_bits),
+                                "{d:?} {u:?}"
+                            );
                         } else {
                             assert_eq!(
                                 t, None,
