@@ -911,24 +911,27 @@ impl<R: CollisionRule> Discs<R> {
         f: &mut F,
     ) {
         if shifted {
-            self.walk::<true, OWN, F>(i, xs, ys, f);
+            self.walk::<true, OWN, false, F>(i, xs, ys, f);
         } else {
-            self.walk::<false, OWN, F>(i, xs, ys, f);
+            self.walk::<false, OWN, false, F>(i, xs, ys, f);
         }
     }
 
     /// [`Discs::for_each_contact`] for cells all without (`SHIFTED = false`) or some with
     /// image shifts. With `OWN`, the cells are the 3 × 3 around disc `i`'s own (a full
-    /// prediction), and the middle one's record is copied without `i`.
+    /// prediction), and the middle one's record is copied without `i`. With `RUN`, the cells
+    /// of `xs` are consecutive (no wrap between them), so each row's records are read as one
+    /// slice: one bounds check a row instead of one a cell (2 702 → 2 654 instructions a
+    /// collision at 10⁴ discs, φ = 0.6).
     #[inline(always)]
-    fn walk<const SHIFTED: bool, const OWN: bool, F: FnMut(f64, usize, usize)>(
+    fn walk<const SHIFTED: bool, const OWN: bool, const RUN: bool, F: FnMut(f64, usize, usize)>(
         &self,
         i: usize,
         xs: &[Near],
         ys: &[Near],
         f: &mut F,
     ) {
-        let me = self.discs[i];
+        let me = &self.discs[i];
         let mut guard = self.batch.borrow_mut();
         let batch = &mut *guard;
         // Locals, not fields: the batch's stores could alias `self` as far as the compiler
@@ -944,12 +947,25 @@ impl<R: CollisionRule> Discs<R> {
         // heads an overflow list (rare where cells are smallest) is copied like the others;
         // `heads` notes it ([`head_mark`]), and such a walk starts again on the crowded path.
         debug_assert!(!OWN || self.grid.join([xs[1].0, ys[1].0]) == self.slots[i].link.cell);
+        debug_assert!(!RUN || xs.windows(2).all(|w| w[1].0 == w[0].0 + 1));
         let mut n = 0;
         let mut heads = 0u32;
         for (y, &(cy, sy)) in ys.iter().enumerate() {
             let row = cy * nx;
+            // With `RUN`, the cells of `xs` follow each other: the row's records are one
+            // slice, bounds-checked once.
+            let run = if RUN {
+                let start = (row + xs[0].0) as usize;
+                &cells[start..start + xs.len()]
+            } else {
+                &[]
+            };
             for (x, &(cx, sx)) in xs.iter().enumerate() {
-                let mut rec = cells[(row + cx) as usize];
+                let mut rec = if RUN {
+                    run[x]
+                } else {
+                    cells[(row + cx) as usize]
+                };
                 heads |= head_mark(rec[1]);
                 if OWN && (x, y) == (1, 1) {
                     // Disc `i`'s own cell: unless it is crowded (then `heads` says so and the
@@ -964,9 +980,9 @@ impl<R: CollisionRule> Discs<R> {
             }
         }
         if heads & OVERFLOW != 0 {
-            self.walk_crowded::<SHIFTED, F>(batch, &me, i, xs, ys, f);
+            self.walk_crowded::<SHIFTED, F>(batch, me, i, xs, ys, f);
         } else {
-            batch.finish::<SHIFTED, F>(discs, &me, self.sigma, n, i, f);
+            batch.finish::<SHIFTED, F>(discs, me, self.sigma, n, i, f);
         }
     }
 
@@ -1028,7 +1044,7 @@ impl<R: CollisionRule> Discs<R> {
             }
         };
         if INNER {
-            self.walk::<false, true, _>(i, &xs[..3], &ys[..3], &mut f);
+            self.walk::<false, true, true, _>(i, &xs[..3], &ys[..3], &mut f);
         } else {
             self.for_each_contact(i, xs, ys, &mut f);
         }
