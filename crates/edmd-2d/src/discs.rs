@@ -1035,13 +1035,21 @@ impl<R: CollisionRule> Discs<R> {
         ys: &[Near],
     ) -> (f64, u32, u32) {
         let mut best = (f64::INFINITY, NONE, NONE);
-        let mut f = |t, lo: usize, hi: usize| {
-            let key = (t, lo as u32, hi as u32);
-            // The tuple order written out: times are never NaN, and a float tuple compare
-            // goes through `partial_cmp` for every candidate.
-            if t < best.0 || (t == best.0 && (key.1, key.2) < (best.1, best.2)) {
-                best = key;
-            }
+        let mut f = |t: f64, lo: usize, hi: usize| {
+            let (lo, hi) = (lo as u32, hi as u32);
+            // The tuple order written out, without branches: whether a candidate beats the
+            // best so far is a coin toss (4 of 18 simulated mispredictions a collision at
+            // φ = 0.6, for ~80 more instructions). Times are never NaN (and a float tuple
+            // compare goes through `partial_cmp`); the time kept is the smaller of the two,
+            // which for equal times is either: a pair time is never −0.0 (`t0 + dt` with
+            // `dt ≥ +0.0`), so equal times have equal bits.
+            let lower = (lo < best.1) | ((lo == best.1) & (hi < best.2));
+            let better = (t < best.0) | ((t == best.0) & lower);
+            best = (
+                if t < best.0 { t } else { best.0 },
+                if better { lo } else { best.1 },
+                if better { hi } else { best.2 },
+            );
         };
         if INNER {
             self.walk::<false, true, true, _>(i, &xs[..3], &ys[..3], &mut f);
@@ -1140,9 +1148,12 @@ impl<R: CollisionRule> Discs<R> {
             };
             let t = d.t + later(gap / v, 0.0);
             // `|` and `&`, not `||` and `&&`: which axis comes first is a coin toss too, and
-            // two selects cost less than its misprediction.
+            // two selects cost less than its misprediction. The time is taken as the smaller
+            // of the two (neither is NaN; equal times have equal bits, as clocks are never
+            // −0.0): as a select of `t` by `better` the compiler made it a branch, 2 simulated
+            // mispredictions a collision at φ = 0.6.
             let better = (t < bt) | ((t == bt) & (rank < brank));
-            bt = if better { t } else { bt };
+            bt = if t < bt { t } else { bt };
             brank = if better { rank } else { brank };
         }
         if brank == u32::MAX || bt > best.time {
