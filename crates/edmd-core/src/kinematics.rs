@@ -99,9 +99,9 @@ impl Approach {
         !(self.b >= 0.0) & ((self.c <= 0.0) | (self.disc >= 0.0))
     }
 
-    /// [`Approach::time`] of a pair that [`Approach::meets`], without the two tests `meets`
-    /// has already made (`b ≥ 0` and `disc < 0` cannot hold then): the same value, to the
-    /// bit. For a loop that keeps the candidates by `meets` first.
+    /// [`Approach::time`] of a pair that [`Approach::meets`], without the tests `meets` has
+    /// already made (`b ≥ 0` and `disc < 0` cannot hold then). For a loop that keeps the
+    /// candidates by `meets` first; [`Approach::time`] is `meets` and then this.
     #[inline]
     pub fn time_when_met(&self) -> Option<f64> {
         debug_assert!(self.meets());
@@ -109,24 +109,18 @@ impl Approach {
         if c <= 0.0 {
             return Some(0.0);
         }
+        // A pair so slow that the time overflows never meets in representable time.
         Some(c / (-b + disc.sqrt())).filter(|t| t.is_finite())
     }
 
     /// The time to contact, as [`contact_time`] defines it.
     #[inline]
     pub fn time(&self) -> Option<f64> {
-        let Self { b, c, disc } = *self;
-        if b >= 0.0 {
-            return None;
+        if self.meets() {
+            self.time_when_met()
+        } else {
+            None
         }
-        if c <= 0.0 {
-            return Some(0.0);
-        }
-        if disc < 0.0 {
-            return None;
-        }
-        // A pair so slow that the time overflows never meets in representable time.
-        Some(c / (-b + disc.sqrt())).filter(|t| t.is_finite())
     }
 }
 
