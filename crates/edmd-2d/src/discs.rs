@@ -173,6 +173,23 @@ const NO_RESERVE: Reserve = Reserve {
     count: 0,
 };
 
+/// The earlier of two pairs `(time, lo, hi)` in the event order (time, then indices), chosen
+/// without branches: whether a candidate beats the best so far is a coin toss (4 of 18
+/// simulated mispredictions a collision at 10⁴ discs, φ = 0.6, for ~80 more instructions).
+/// Times are never NaN (and a float tuple compare goes through `partial_cmp`); the time kept is
+/// the smaller of the two, which for equal times is either: a pair time is never −0.0 (`t0 + dt`
+/// with `dt ≥ +0.0`), so equal times have equal bits.
+#[inline(always)]
+fn earlier_pair(best: (f64, u32, u32), (t, lo, hi): (f64, u32, u32)) -> (f64, u32, u32) {
+    let lower = (lo < best.1) | ((lo == best.1) & (hi < best.2));
+    let better = (t < best.0) | ((t == best.0) & lower);
+    (
+        if t < best.0 { t } else { best.0 },
+        if better { lo } else { best.1 },
+        if better { hi } else { best.2 },
+    )
+}
+
 /// Candidates [`Batch::settle`] takes through the arithmetic together: one group of
 /// columns, which the compiler keeps in vector registers (two SSE2 registers, or one AVX2).
 const LANES: usize = 4;
@@ -1036,20 +1053,7 @@ impl<R: CollisionRule> Discs<R> {
     ) -> (f64, u32, u32) {
         let mut best = (f64::INFINITY, NONE, NONE);
         let mut f = |t: f64, lo: usize, hi: usize| {
-            let (lo, hi) = (lo as u32, hi as u32);
-            // The tuple order written out, without branches: whether a candidate beats the
-            // best so far is a coin toss (4 of 18 simulated mispredictions a collision at
-            // φ = 0.6, for ~80 more instructions). Times are never NaN (and a float tuple
-            // compare goes through `partial_cmp`); the time kept is the smaller of the two,
-            // which for equal times is either: a pair time is never −0.0 (`t0 + dt` with
-            // `dt ≥ +0.0`), so equal times have equal bits.
-            let lower = (lo < best.1) | ((lo == best.1) & (hi < best.2));
-            let better = (t < best.0) | ((t == best.0) & lower);
-            best = (
-                if t < best.0 { t } else { best.0 },
-                if better { lo } else { best.1 },
-                if better { hi } else { best.2 },
-            );
+            best = earlier_pair(best, (t, lo as u32, hi as u32));
         };
         if INNER {
             self.walk::<false, true, true, _>(i, &xs[..3], &ys[..3], &mut f);
@@ -1082,15 +1086,8 @@ impl<R: CollisionRule> Discs<R> {
             partner: p,
             count: theirs,
         });
-        let (count_i, count_j) = if low { (mine, theirs) } else { (theirs, mine) };
-        Event {
-            time: t,
-            i: lo,
-            j: hi,
-            kind: EventKind::Pair,
-            count_i,
-            count_j,
-        }
+        let (count_lo, count_hi) = if low { (mine, theirs) } else { (theirs, mine) };
+        Event::ordered_pair(t, lo, count_lo, hi, count_hi)
     }
 
     /// Disc `i`'s next boundary event (a wall or wrap ahead, or its next cell crossing) folded
@@ -1418,10 +1415,7 @@ impl<R: CollisionRule> Model for Discs<R> {
             } else {
                 self.pair_minimum::<false>(i, &others[..no], &line)
             };
-            // Times are never NaN: the tuple order written out, as in `pair_minimum`.
-            if new.0 < pair.0 || (new.0 == pair.0 && (new.1, new.2) < (pair.1, pair.2)) {
-                pair = new;
-            }
+            pair = earlier_pair(pair, new);
         }
         // The minimum over everything `i` has seen stays a valid reserve for the next crossing.
         let mut best = self.keep(i, pair);

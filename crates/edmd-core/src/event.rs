@@ -53,18 +53,25 @@ impl Event {
     /// A pair event; puts the smaller index first.
     #[inline]
     pub fn pair(time: f64, a: usize, count_a: u32, b: usize, count_b: u32) -> Self {
-        let (i, ci, j, cj) = if a < b {
-            (a, count_a, b, count_b)
+        if a < b {
+            Self::ordered_pair(time, a as u32, count_a, b as u32, count_b)
         } else {
-            (b, count_b, a, count_a)
-        };
+            Self::ordered_pair(time, b as u32, count_b, a as u32, count_a)
+        }
+    }
+
+    /// A pair event of particles `lo < hi`, already in order ([`Event::pair`] without the
+    /// compare, for a caller that knows the order).
+    #[inline]
+    pub fn ordered_pair(time: f64, lo: u32, count_lo: u32, hi: u32, count_hi: u32) -> Self {
+        debug_assert!(lo < hi);
         Self {
             time,
-            i: i as u32,
-            j: j as u32,
+            i: lo,
+            j: hi,
             kind: EventKind::Pair,
-            count_i: ci,
-            count_j: cj,
+            count_i: count_lo,
+            count_j: count_hi,
         }
     }
 
