@@ -117,6 +117,8 @@ const LARGE_REPEATS: usize = 2;
 pub fn run(quick: bool) -> Result<bool, String> {
     let exe = std::env::current_exe().map_err(|e| e.to_string())?;
     let load_before = load_average();
+    let check_before = MachineCheck::now();
+    eprintln!("machine check: {check_before}");
     let started = Instant::now();
     // The fastest of a few runs: load from elsewhere only ever slows a run down, so the
     // minimum is the best estimate of the code's own cost (the slow N = 10⁶ figures run
@@ -167,6 +169,8 @@ pub fn run(quick: bool) -> Result<bool, String> {
     }
     let load_after = load_average();
     let elapsed = started.elapsed().as_secs_f64();
+    let check_after = MachineCheck::now();
+    eprintln!("machine check: {check_after}");
     let dir = if quick {
         crate::root().join("target/bench")
     } else {
@@ -178,7 +182,12 @@ pub fn run(quick: bool) -> Result<bool, String> {
         dir.join("figures/performance.svg")
     };
     crate::write(&svg_path, &plot(&figures).svg())?;
-    let md = report(&figures, quick, &load_before, &load_after, elapsed);
+    let conditions = Conditions {
+        load: [load_before, load_after],
+        check: [check_before, check_after],
+        elapsed,
+    };
+    let md = report(&figures, quick, &conditions);
     crate::write(&dir.join("performance.md"), &md)?;
     crate::write(
         &crate::root().join("target/bench/figures.json"),
@@ -325,6 +334,88 @@ fn peak_rss() -> u64 {
         .map_or(0, |kb| kb * 1024)
 }
 
+/// How fast this machine is at the moment, in two numbers that do not depend on the engine:
+/// a shared machine's speed changes by the hour and by the day (2.5–5× slower on some days of
+/// this project), and a figure is only comparable with another taken at the same check.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct MachineCheck {
+    /// Nanoseconds a step of a chain of dependent shift–xor–multiplies: the core's speed.
+    pub chain_ns: f64,
+    /// Nanoseconds a load of a walk through a random cycle over 64 MiB, each load waiting for
+    /// the one before: the memory latency.
+    pub memory_ns: f64,
+}
+
+impl MachineCheck {
+    /// Takes the check (~1.5 s on a quiet machine).
+    pub fn now() -> Self {
+        const STEPS: u32 = 100_000_000;
+        const LEN: usize = 1 << 24;
+        const LOADS: u32 = 10_000_000;
+        let lcg = |x: u64| {
+            x.wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407)
+        };
+        let t = Instant::now();
+        let mut x = std::hint::black_box(1u64);
+        for _ in 0..STEPS {
+            // A shift, an xor and a multiply, each waiting for the one before (5 cycles a
+            // step on current x86-64 cores); unlike a multiply-add chain, no compiler can
+            // fold several steps into one.
+            x = (x ^ (x >> 29)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        }
+        std::hint::black_box(x);
+        let chain_ns = t.elapsed().as_secs_f64() * 1e9 / f64::from(STEPS);
+        // Sattolo's shuffle of the identity: one cycle through every entry, so the walk
+        // never settles into a short loop that the cache would hold.
+        let mut next: Vec<u32> = (0..LEN as u32).collect();
+        let mut s = 0x9e37_79b9_7f4a_7c15u64;
+        for i in (1..LEN).rev() {
+            s = lcg(s);
+            let j = (((s >> 32) * i as u64) >> 32) as usize;
+            next.swap(i, j);
+        }
+        let t = Instant::now();
+        let mut p = 0u32;
+        for _ in 0..LOADS {
+            p = next[p as usize];
+        }
+        std::hint::black_box(p);
+        let memory_ns = t.elapsed().as_secs_f64() * 1e9 / f64::from(LOADS);
+        Self {
+            chain_ns,
+            memory_ns,
+        }
+    }
+}
+
+impl std::fmt::Display for MachineCheck {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "{:.2} ns a step of a dependent shift–xor–multiply chain, {:.0} ns a random load over 64 MiB",
+            self.chain_ns, self.memory_ns
+        )
+    }
+}
+
+/// `cargo xtask bench --check`: prints the [`MachineCheck`] as JSON.
+pub fn check() -> Result<bool, String> {
+    let c = MachineCheck::now();
+    println!("{}", serde_json::to_string(&c).map_err(|e| e.to_string())?);
+    Ok(true)
+}
+
+/// What the machine was like around a run.
+struct Conditions {
+    /// Load averages before and after.
+    load: [String; 2],
+    /// Machine checks before and after.
+    check: [MachineCheck; 2],
+    /// Seconds the run took.
+    elapsed: f64,
+}
+
 /// The 1, 5 and 15 minute load averages, as `/proc/loadavg` gives them.
 fn load_average() -> String {
     std::fs::read_to_string("/proc/loadavg")
@@ -392,7 +483,12 @@ fn sci(x: f64) -> String {
     format!("{:.2} × 10^{}", x / 10f64.powf(e), e as i32)
 }
 
-fn report(figures: &[Figure], quick: bool, before: &str, after: &str, elapsed: f64) -> String {
+fn report(figures: &[Figure], quick: bool, conditions: &Conditions) -> String {
+    let Conditions {
+        load: [before, after],
+        check: [check_before, check_after],
+        elapsed,
+    } = conditions;
     let mut md = String::new();
     let cmd = if quick {
         "cargo xtask bench --quick"
@@ -409,6 +505,11 @@ fn report(figures: &[Figure], quick: bool, before: &str, after: &str, elapsed: f
          built and equilibrated through the library, then a fixed number of collisions is timed; \
          bytes per particle are the child's peak RSS / N (everything: particles, cells, queue, \
          generator scratch, the binary).\n"
+    );
+    let _ = writeln!(
+        md,
+        "Machine check (`cargo xtask bench --check`; compare figures only between runs with \
+         similar checks): {check_before} before, {check_after} after.\n"
     );
     let _ = writeln!(
         md,
@@ -530,3 +631,33 @@ fn targets(md: &mut String, figures: &[Figure]) {
 
 /// The prose half of the report: how to reproduce, what the profiles say, what is left.
 const NOTES: &str = include_str!("bench_notes.md");
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A page of figures says how fast the machine was when they were taken, before and after,
+    /// so that pages from different days can be told apart.
+    #[test]
+    fn the_report_names_the_machine_check_before_and_after() {
+        let check = |chain_ns, memory_ns| MachineCheck {
+            chain_ns,
+            memory_ns,
+        };
+        let conditions = Conditions {
+            load: ["0.50 0.40 0.30".into(), "1.00 0.90 0.80".into()],
+            check: [check(1.5, 95.0), check(2.25, 130.0)],
+            elapsed: 12.0,
+        };
+        let md = report(&[], true, &conditions);
+        let line = md
+            .lines()
+            .find(|l| l.starts_with("Machine check"))
+            .expect("a machine-check line");
+        let before = line.find("1.50 ns a step").expect("the check before");
+        let after = line.find("2.25 ns a step").expect("the check after");
+        assert!(before < after, "{line}");
+        assert!(line.contains("95 ns a random load") && line.contains("130 ns a random load"));
+        assert!(md.contains("0.50 0.40 0.30 before, 1.00 0.90 0.80 after"));
+    }
+}

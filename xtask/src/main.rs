@@ -10,7 +10,8 @@
 //! - `cargo xtask study lyapunov [--quick]`: how fast round-off grows in a disc fluid
 //!   (`docs/lyapunov-runs.md`).
 //! - `cargo xtask bench [--quick]`: collisions per second and bytes per particle
-//!   (`docs/performance.md`).
+//!   (`docs/performance.md`); `cargo xtask bench --check`: how fast the machine is at the
+//!   moment (a core-bound and a memory-bound probe, also in the page's header).
 
 mod bench;
 // Shared by the validation cases and the studies; not every style is used by every job.
@@ -25,7 +26,8 @@ const USAGE: &str = "usage: cargo xtask validate [--quick] [--only=CASE-SUBSTRIN
        cargo xtask study restitution [--quick]
        cargo xtask study numerics [--quick]
        cargo xtask study lyapunov [--quick]
-       cargo xtask bench [--quick]";
+       cargo xtask bench [--quick]
+       cargo xtask bench --check";
 
 /// Huge pages for the large per-particle arrays (see `edmd_core::alloc`).
 #[global_allocator]
@@ -46,6 +48,7 @@ fn main() -> ExitCode {
         ["study", "numerics"] => study::numerics(quick),
         ["study", "lyapunov"] => study::lyapunov::lyapunov(quick),
         ["bench", rest @ ..] if args.iter().any(|a| a == "--one") => bench::one(rest),
+        ["bench"] if args.iter().any(|a| a == "--check") => bench::check(),
         ["bench"] => bench::run(quick),
         _ => {
             eprintln!("{USAGE}");
