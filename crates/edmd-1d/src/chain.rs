@@ -197,10 +197,13 @@ impl<R: CollisionRule> Model for Chain<R> {
         self.beads[i].count
     }
 
-    /// Two events ahead once the chain outgrows the cache
-    /// ([`edmd_core::model::LOOK_AHEAD_FROM`] beads); none below.
+    /// One event ahead once the chain outgrows the cache
+    /// ([`edmd_core::model::LOOK_AHEAD_FROM`] beads); none below. A bead's events read only its
+    /// neighbours, which one prefetch an event brings in; two ahead cost 26 instructions and
+    /// one simulated misprediction a collision more at 10⁵ beads and were no faster (alternating
+    /// runs at 10⁵ and 10⁶ beads, `docs/performance.md`, thirteenth round).
     fn look_ahead(&self) -> usize {
-        edmd_core::model::look_ahead_depth(self.beads.len(), 2)
+        edmd_core::model::look_ahead_depth(self.beads.len(), 1)
     }
 
     /// The beads an event of bead `i` reads lie together: `i − 1` to `i + 2` (two cache lines).
