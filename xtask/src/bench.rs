@@ -18,6 +18,7 @@ use edmd_core::{
     AllPairs, CalendarQueue, EarliestEventQueue, Elastic, EventHeap, Model, Scheduler, Simulation,
     Stop,
 };
+use rand::Rng as _;
 use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
 use std::process::Command;
@@ -352,10 +353,6 @@ impl MachineCheck {
         const STEPS: u32 = 100_000_000;
         const LEN: usize = 1 << 24;
         const LOADS: u32 = 10_000_000;
-        let lcg = |x: u64| {
-            x.wrapping_mul(6_364_136_223_846_793_005)
-                .wrapping_add(1_442_695_040_888_963_407)
-        };
         let t = Instant::now();
         let mut x = std::hint::black_box(1u64);
         for _ in 0..STEPS {
@@ -367,13 +364,13 @@ impl MachineCheck {
         std::hint::black_box(x);
         let chain_ns = t.elapsed().as_secs_f64() * 1e9 / f64::from(STEPS);
         // Sattolo's shuffle of the identity: one cycle through every entry, so the walk
-        // never settles into a short loop that the cache would hold.
+        // never settles into a short loop that the cache would hold. (64 MiB is past the
+        // last-level cache, and in huge pages where the kernel gives them, so the load is
+        // the memory's latency, not the TLB's.)
         let mut next: Vec<u32> = (0..LEN as u32).collect();
-        let mut s = 0x9e37_79b9_7f4a_7c15u64;
+        let mut rng = edmd_core::init::rng(1);
         for i in (1..LEN).rev() {
-            s = lcg(s);
-            let j = (((s >> 32) * i as u64) >> 32) as usize;
-            next.swap(i, j);
+            next.swap(i, rng.random_range(0..i));
         }
         let t = Instant::now();
         let mut p = 0u32;
