@@ -1146,9 +1146,9 @@ impl<R: CollisionRule> Discs<R> {
             let t = d.t + later(gap / v, 0.0);
             // `|` and `&`, not `||` and `&&`: which axis comes first is a coin toss too, and
             // two selects cost less than its misprediction. The time is taken as the smaller
-            // of the two (neither is NaN; equal times have equal bits, as the clocks the engine
-            // sets are never −0.0): as a select of `t` by `better` the compiler made it a branch, 2 simulated
-            // mispredictions a collision at φ = 0.6.
+            // of the two (neither is NaN; equal times have equal bits, as the clocks the
+            // engine sets are never −0.0): as a select of `t` by `better` the compiler made
+            // it a branch, 2 simulated mispredictions a collision at φ = 0.6.
             let better = (t < bt) | ((t == bt) & (rank < brank));
             bt = if t < bt { t } else { bt };
             brank = if better { rank } else { brank };
