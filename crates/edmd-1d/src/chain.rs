@@ -177,6 +177,14 @@ impl<R: CollisionRule> Chain<R> {
         }
     }
 
+    /// [`Model::earliest`] of an end bead (walls, the ring's seam): the general path, out of
+    /// line so that the interior beads' path keeps its few registers.
+    #[cold]
+    #[inline(never)]
+    fn earliest_at_end(&self, i: usize) -> Event {
+        edmd_core::model::earliest_predicted(self, i)
+    }
+
     /// Shift that puts the first bead in [0, L) on a ring (the others follow it unwrapped).
     fn ring_shift(&self, t: f64) -> f64 {
         match (self.ends, self.beads.first()) {
@@ -239,11 +247,13 @@ impl<R: CollisionRule> Model for Chain<R> {
     /// path ([`edmd_core::model::earliest_predicted`], which this equals; tested).
     #[inline]
     fn earliest(&self, i: usize) -> Event {
-        let n = self.beads.len();
-        if i == 0 || i + 1 >= n {
-            return edmd_core::model::earliest_predicted(self, i);
-        }
-        let (a, b, c) = (&self.beads[i - 1], &self.beads[i], &self.beads[i + 1]);
+        let Some([a, b, c]) = i
+            .checked_sub(1)
+            .and_then(|h| self.beads.get(h..h + 3))
+            .and_then(|w| <&[Particle<f64>; 3]>::try_from(w).ok())
+        else {
+            return self.earliest_at_end(i);
+        };
         let behind = self.contact_time(a, b, 0.0);
         let ahead = self.contact_time(b, c, 0.0);
         match (behind, ahead) {

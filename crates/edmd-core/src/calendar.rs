@@ -257,24 +257,37 @@ impl CalendarQueue {
         }
     }
 
+    /// Takes particle `p`'s entry out of the current bucket's heap. Inlined, with the sift out
+    /// of line: the usual removal, the root of a heap of one or two (the event just carried
+    /// out), needs no sift, and the few registers it needs keep [`CalendarQueue::set`] from
+    /// saving and restoring six.
+    #[inline]
     fn heap_remove(&mut self, p: u32) {
         let k = self.nodes[p as usize].prev as usize;
         let last = self.current.pop().unwrap_or(NONE);
         if k < self.current.len() {
-            // The last entry fills the hole: it goes up if it beats the hole's parent, else
-            // down (the usual case: the hole is the root, the event just carried out).
+            // The last entry fills the hole.
             self.heap_place(k, last);
-            if k > 0 && self.less(last, self.current[(k - 1) / 2]) {
-                self.sift_up(k);
-            } else if 2 * k + 1 < self.current.len() {
-                // A hole without children (a heap of two, the usual case) needs no sift.
-                self.sift_down(k);
+            if k > 0 || self.current.len() > 1 {
+                self.heap_settle(k, last);
             }
+        }
+    }
+
+    /// Moves `last`, just put in the hole at `k`, to its place: up if it beats the hole's
+    /// parent, else down.
+    #[inline(never)]
+    fn heap_settle(&mut self, k: usize, last: u32) {
+        if k > 0 && self.less(last, self.current[(k - 1) / 2]) {
+            self.sift_up(k);
+        } else if 2 * k + 1 < self.current.len() {
+            self.sift_down(k);
         }
     }
 
     // ---- placing entries ----
 
+    #[inline]
     fn detach(&mut self, p: u32) {
         match self.nodes[p as usize].place {
             NOWHERE => {}
@@ -345,7 +358,16 @@ impl CalendarQueue {
     }
 
     /// Makes the current bucket non-empty if any entry exists; false if the queue is empty.
+    /// The check is inlined and the walk is not: about half the time the current bucket
+    /// still holds an entry, and a call then cost 30 instructions for nothing.
+    #[inline]
     fn advance(&mut self) -> bool {
+        !self.current.is_empty() || self.walk_to_entry()
+    }
+
+    /// [`CalendarQueue::advance`] from an empty current bucket.
+    #[inline(never)]
+    fn walk_to_entry(&mut self) -> bool {
         while self.current.is_empty() {
             if self.in_ring == 0 {
                 if self.overflow == NONE {
