@@ -122,16 +122,12 @@ impl CalendarQueue {
     #[inline]
     fn index_of(&self, t: f64) -> u64 {
         let x = (t - self.base) * self.inv_width;
-        // Converted through i64 (one instruction and a saturation check on x86-64; a u64
-        // conversion is a branchy sequence): indices from 2⁶² up are all "very far", which
-        // keeps the order, as every such entry waits in the overflow list anyway.
-        if x <= 0.0 {
-            0
-        } else if x >= 4.6e18 {
-            u64::MAX / 2
-        } else {
-            x as i64 as u64
-        }
+        // Rust's float-to-integer conversion saturates (and takes NaN to 0): converted through
+        // i64 (one instruction and its saturation checks on x86-64; a u64 conversion is a
+        // branchy sequence), times before the base go to bucket 0 and indices from 2⁶³ up
+        // are all "very far", which keeps the order, as every such entry waits in the
+        // overflow list anyway.
+        (x as i64).max(0) as u64
     }
 
     // ---- intrusive lists (ring buckets and the overflow) ----
@@ -549,6 +545,107 @@ impl<M: Model> Scheduler<M> for CalendarQueue {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::observe::Observer;
+    use crate::scheduler::{EarliestEventQueue, EventHeap};
+    use rand::Rng;
+
+    /// Particles that each fire at a fixed, increasing list of times (a wall event each, then
+    /// nothing): a model whose event times can be spread as wide as a test likes.
+    #[derive(Clone)]
+    struct Timers {
+        times: Vec<Vec<f64>>,
+        count: Vec<u32>,
+    }
+
+    impl Model for Timers {
+        fn len(&self) -> usize {
+            self.times.len()
+        }
+        fn counter(&self, i: usize) -> u32 {
+            self.count[i]
+        }
+        fn predict<F: FnMut(Event)>(&self, i: usize, sink: &mut F) {
+            if let Some(&t) = self.times[i].get(self.count[i] as usize) {
+                sink(Event::wall(t, i, self.count[i], 0));
+            }
+        }
+        fn predict_all<F: FnMut(Event)>(&self, sink: &mut F) {
+            for i in 0..self.len() {
+                self.predict(i, sink);
+            }
+        }
+        fn execute<O: Observer>(&mut self, e: &Event, _: &mut O) -> Outcome {
+            self.count[e.i as usize] += 1;
+            Outcome::One(e.i as usize)
+        }
+        fn synchronise(&mut self, _: f64) {}
+        fn rebase(&mut self, _: f64) {}
+        fn kinetic_energy(&self) -> f64 {
+            0.0
+        }
+    }
+
+    /// Every event `s` hands out for `m`, to the end, as (time bits, particle, counter).
+    fn order<S: Scheduler<Timers>>(mut s: S, mut m: Timers) -> Vec<(u64, u32, u32)> {
+        s.rebuild(&m);
+        let mut out = Vec::new();
+        while let Some(e) = s.next(&m, f64::INFINITY) {
+            assert!(out
+                .last()
+                .is_none_or(|l: &(u64, u32, u32)| f64::from_bits(l.0) <= e.time));
+            out.push((e.time.to_bits(), e.i, e.count_i));
+            let o = m.execute(&e, &mut ());
+            s.update(&m, o);
+        }
+        out
+    }
+
+    /// The calendar queue and the earliest-event queue hand out every event of the timers
+    /// `times` in the heap's order.
+    fn assert_heap_order(times: Vec<Vec<f64>>) {
+        let m = Timers {
+            count: vec![0; times.len()],
+            times,
+        };
+        let events: usize = m.times.iter().map(Vec::len).sum();
+        let heap = order(EventHeap::new(), m.clone());
+        assert_eq!(heap.len(), events);
+        assert_eq!(order(CalendarQueue::new(), m.clone()), heap);
+        assert_eq!(order(EarliestEventQueue::new(), m), heap);
+    }
+
+    #[test]
+    fn times_from_1e_minus_300_to_1e300_leave_in_the_heaps_order() {
+        // 200 particles with 1 to 30 log-uniform steps each, some repeated exactly (ties
+        // within and between particles): most entries wait far beyond the ring.
+        let mut rng = crate::init::rng(7);
+        assert_heap_order(
+            (0..200)
+                .map(|_| {
+                    let k = rng.random_range(1..=30);
+                    let mut t = 0.0;
+                    (0..k)
+                        .map(|_| {
+                            if !rng.random_bool(0.2) {
+                                t += 10f64.powf(rng.random_range(-300.0..300.0));
+                            }
+                            t
+                        })
+                        .collect()
+                })
+                .collect(),
+        );
+        // The bucket width comes from the times at the rebuild, here ~1e-300 apart: the
+        // entries added later lie 1e600 widths ahead, past the saturation of the bucket index
+        // at 2⁶³, two of them an exact tie.
+        assert_heap_order(
+            [1e300, 1e300, 3e299, f64::MAX]
+                .iter()
+                .enumerate()
+                .map(|(k, &far)| vec![(k + 1) as f64 * 1e-300, 6e-300, far])
+                .collect(),
+        );
+    }
 
     #[test]
     fn a_node_gives_back_every_field_of_the_entry_it_stores() {
