@@ -185,6 +185,36 @@ impl<R: CollisionRule> Chain<R> {
         edmd_core::model::earliest_predicted(self, i)
     }
 
+    /// [`Model::execute`] of a wall event.
+    #[cold]
+    #[inline(never)]
+    fn execute_wall<O: Observer>(&mut self, e: &Event, obs: &mut O) -> Outcome {
+        let t = e.time;
+        let i = e.i as usize;
+        let b = &mut self.beads[i];
+        b.advance(t);
+        b.count = b.count.wrapping_add(1);
+        let approach = b.v.abs();
+        let ew = self.rule.wall(t, i, approach);
+        let v_new = -ew * b.v;
+        let dp = self.mass * (v_new - b.v);
+        b.v = v_new;
+        let contact = if e.j == LEFT {
+            self.radius
+        } else {
+            self.length - self.radius
+        };
+        obs.wall(&WallCollision {
+            time: t,
+            i,
+            wall: e.j,
+            virial: contact * dp,
+            impulse: dp.abs(),
+            energy_change: -0.5 * (1.0 - ew * ew) * self.mass * approach * approach,
+        });
+        Outcome::One(i)
+    }
+
     /// Shift that puts the first bead in [0, L) on a ring (the others follow it unwrapped).
     fn ring_shift(&self, t: f64) -> f64 {
         match (self.ends, self.beads.first()) {
@@ -278,32 +308,14 @@ impl<R: CollisionRule> Model for Chain<R> {
         }
     }
 
+    /// Inlined into the event loop, with a wall collision (two beads of N at most) out of
+    /// line.
+    #[inline]
     fn execute<O: Observer>(&mut self, e: &Event, obs: &mut O) -> Outcome {
         let t = e.time;
         let i = e.i as usize;
         if e.kind == edmd_core::EventKind::Wall {
-            let b = &mut self.beads[i];
-            b.advance(t);
-            b.count = b.count.wrapping_add(1);
-            let approach = b.v.abs();
-            let ew = self.rule.wall(t, i, approach);
-            let v_new = -ew * b.v;
-            let dp = self.mass * (v_new - b.v);
-            b.v = v_new;
-            let contact = if e.j == LEFT {
-                self.radius
-            } else {
-                self.length - self.radius
-            };
-            obs.wall(&WallCollision {
-                time: t,
-                i,
-                wall: e.j,
-                virial: contact * dp,
-                impulse: dp.abs(),
-                energy_change: -0.5 * (1.0 - ew * ew) * self.mass * approach * approach,
-            });
-            return Outcome::One(i);
+            return self.execute_wall(e, obs);
         }
         let j = e.j as usize;
         for k in [i, j] {
