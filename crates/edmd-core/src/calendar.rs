@@ -255,8 +255,8 @@ impl CalendarQueue {
 
     /// Takes particle `p`'s entry out of the current bucket's heap. Inlined, with the sift out
     /// of line: the usual removal, the root of a heap of one or two (the event just carried
-    /// out), needs no sift, and the few registers it needs keep [`CalendarQueue::set`] from
-    /// saving and restoring six.
+    /// out), needs no sift, and with the sift's calls inlined [`CalendarQueue::detach`] saved
+    /// and restored six registers on every call, for a ring entry's unlink too.
     #[inline]
     fn heap_remove(&mut self, p: u32) {
         let k = self.nodes[p as usize].prev as usize;
@@ -617,7 +617,8 @@ mod tests {
     #[test]
     fn times_from_1e_minus_300_to_1e300_leave_in_the_heaps_order() {
         // 200 particles with 1 to 30 log-uniform steps each, some repeated exactly (ties
-        // within and between particles): most entries wait far beyond the ring.
+        // within and between particles): the width follows the largest times, so most
+        // entries crowd the current bucket's heap and the largest wait beyond the ring.
         let mut rng = crate::init::rng(7);
         assert_heap_order(
             (0..200)
