@@ -283,7 +283,6 @@ impl CalendarQueue {
 
     // ---- placing entries ----
 
-    #[inline]
     fn detach(&mut self, p: u32) {
         match self.nodes[p as usize].place {
             NOWHERE => {}
