@@ -279,8 +279,7 @@ impl<R: CollisionRule> Model for Chain<R> {
     fn earliest(&self, i: usize) -> Event {
         let Some([a, b, c]) = i
             .checked_sub(1)
-            .and_then(|h| self.beads.get(h..h + 3))
-            .and_then(|w| <&[Particle<f64>; 3]>::try_from(w).ok())
+            .and_then(|h| self.beads.get(h..)?.first_chunk::<3>())
         else {
             return self.earliest_at_end(i);
         };
