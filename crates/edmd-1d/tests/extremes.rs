@@ -130,6 +130,11 @@ fn a_box_packed_solid_stops_with_status_collapse_instead_of_hanging() {
     assert_eq!(info.time, 0.0);
     assert_eq!(info.span, 0.0);
     assert!(sim.counts().collisions() <= 2048);
+    // An elastic model's detector records only the last events of each window: the report
+    // still names the rods that were colliding there, all three.
+    let mut named = info.particles.clone();
+    named.sort_unstable();
+    assert_eq!(named, [0, 1, 2], "{info:?}");
 }
 
 #[test]

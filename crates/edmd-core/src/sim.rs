@@ -68,7 +68,7 @@ pub struct CollapseInfo {
     pub window: u64,
     /// Time those events spanned.
     pub span: f64,
-    /// Particles most often involved in the last events, most active first.
+    /// Particles most often involved in the last 32 events, most active first (at most 8).
     pub particles: Vec<usize>,
 }
 
@@ -134,7 +134,13 @@ struct CollapseDetector {
     /// Events in consecutive windows that spanned no resolvable time.
     frozen: u64,
     zero_limit: u64,
-    recent: [u32; 64],
+    /// The count below which an event is only counted: `window` − [`RECENT`] when the model
+    /// cannot dissipate (a window's end is then the only place a stall is found, and the
+    /// culprits need only its last [`RECENT`] events), 0 when it can (a streak may end at any
+    /// event, so every event is recorded).
+    quiet: u64,
+    /// The particles of the last [`RECENT`] events recorded (two slots an event).
+    recent: [u32; 2 * RECENT as usize],
     pos: usize,
     /// Per particle, in one record so that a collision touches one cache line per participant;
     /// empty when the model cannot dissipate.
@@ -173,6 +179,11 @@ impl Streak {
 /// that count as a collapse.
 const STREAK: u32 = 6;
 
+/// Events whose particles a collapse report names the most frequent of (a power of two).
+const RECENT: u64 = 32;
+/// The even slot numbers of the recent ring.
+const EVEN_SLOTS: usize = 2 * RECENT as usize - 2;
+
 impl CollapseDetector {
     /// A detector for `n` particles at time `now`; `per_particle` keeps the streak records.
     fn new(n: usize, now: f64, per_particle: bool) -> Self {
@@ -185,7 +196,8 @@ impl CollapseDetector {
             last_span: f64::INFINITY,
             frozen: 0,
             zero_limit: (n64.saturating_mul(n64 + 1) / 2 + n64).clamp(window, 1 << 24),
-            recent: [u32::MAX; 64],
+            quiet: if per_particle { 0 } else { window - RECENT },
+            recent: [u32::MAX; 2 * RECENT as usize],
             pos: 0,
             streaks: vec![Streak::fresh(now); if per_particle { n } else { 0 }],
         }
@@ -214,17 +226,27 @@ impl CollapseDetector {
             .then(|| (u64::from(s.count), now - s.start))
     }
 
+    /// Records event `e` at `now`. An elastic model's events before the last [`RECENT`] of a
+    /// window are only counted, a compare and an add, as nothing can be found before the
+    /// window ends and the report's culprits come from the events at its end (656 → 637
+    /// instructions a collision in a chain of 10⁵ beads, 2 637 → 2 619 for 10⁴ discs at
+    /// φ = 0.6: the ring's stores and the streak test of every event).
     #[inline(always)]
     fn record(&mut self, now: f64, e: &Event) -> Option<(u64, f64)> {
-        // `pos` is even and below 64: masked so, both stores need no bounds check.
-        let pos = self.pos & 62;
+        if self.count < self.quiet {
+            self.count += 1;
+            return None;
+        }
+        // `pos` is even and below the ring's length: masked so, both stores need no bounds
+        // check.
+        let pos = self.pos & EVEN_SLOTS;
         self.recent[pos] = e.i;
         self.recent[pos | 1] = if e.kind == EventKind::Pair {
             e.j
         } else {
             u32::MAX
         };
-        self.pos = (pos + 2) & 62;
+        self.pos = (pos + 2) & EVEN_SLOTS;
         if e.kind != EventKind::Crossing && !self.streaks.is_empty() {
             let a = self.particle(now, e.i as usize);
             let b = if e.kind == EventKind::Pair {
