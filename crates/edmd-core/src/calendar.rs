@@ -406,6 +406,9 @@ impl CalendarQueue {
         if depth == 0 {
             return;
         }
+        if depth == 1 {
+            return self.look_one_ahead(model);
+        }
         let mut got = 0;
         let kids = &self.current[1.min(self.current.len())..3.min(self.current.len())];
         for &q in kids {
@@ -423,6 +426,32 @@ impl CalendarQueue {
             b += 1;
         }
         crate::hint::prefetch(&self.nodes, self.heads[(b & self.mask) as usize] as usize);
+    }
+
+    /// [`CalendarQueue::look_ahead`] one event deep (the 1D chain's depth), without the
+    /// general walk's counters and bounds: the same events and the same node as the walk
+    /// names. 637 → 622 instructions a collision at 10⁵ beads.
+    #[inline]
+    fn look_one_ahead<M: Model>(&self, model: &M) {
+        let b = self.bucket + 1;
+        let n = self.current.len();
+        let kids = &self.current[1.min(n)..3.min(n)];
+        let after = if kids.is_empty() {
+            let q = self.heads[(b & self.mask) as usize];
+            if q != NONE {
+                model.prefetch(&self.entry(q), 1);
+            }
+            b + 1
+        } else {
+            for (k, &q) in kids.iter().enumerate() {
+                model.prefetch(&self.entry(q), k + 1);
+            }
+            b
+        };
+        crate::hint::prefetch(
+            &self.nodes,
+            self.heads[(after & self.mask) as usize] as usize,
+        );
     }
 }
 
