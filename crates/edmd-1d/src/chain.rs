@@ -285,10 +285,13 @@ impl<R: CollisionRule> Model for Chain<R> {
         };
         let behind = self.contact_time(a, b, 0.0);
         let ahead = self.contact_time(b, c, 0.0);
+        // An interior bead's index and its neighbours' fit in u32 (every bead's does) and
+        // come in order: the pairs need no compare of their own.
+        let (h, i) = ((i - 1) as u32, i as u32);
         match (behind, ahead) {
-            (Some(tb), Some(ta)) if ta < tb => Event::pair(ta, i, b.count, i + 1, c.count),
-            (Some(tb), _) => Event::pair(tb, i - 1, a.count, i, b.count),
-            (None, Some(ta)) => Event::pair(ta, i, b.count, i + 1, c.count),
+            (Some(tb), Some(ta)) if ta < tb => Event::ordered_pair(ta, i, b.count, i + 1, c.count),
+            (Some(tb), _) => Event::ordered_pair(tb, h, a.count, i, b.count),
+            (None, Some(ta)) => Event::ordered_pair(ta, i, b.count, i + 1, c.count),
             (None, None) => Event::NEVER,
         }
     }
