@@ -1299,8 +1299,11 @@ impl<R: CollisionRule> Model for Discs<R> {
     /// Three steps, one per event of look-ahead, each reading only what the step before
     /// brought in: the event's discs and slots; the three rows of cell records around each of
     /// its discs; the first disc of each of those nine cells (the walks then wait for at most
-    /// the second of each record, and a crowded cell's overflow list).
-    #[inline]
+    /// the second of each record, and a crowded cell's overflow list). Always inlined into the
+    /// calendar's look-ahead: with the chain's one-deep path beside the general walk the
+    /// compiler made it a call, +70 instructions a collision at 10⁵ discs (3 347 against
+    /// 3 290 inlined, 3 277 without that path; the chain gains 15).
+    #[inline(always)]
     fn prefetch(&self, e: &Event, ahead: usize) {
         use edmd_core::hint::prefetch;
         let i = e.i as usize;

@@ -430,7 +430,9 @@ impl CalendarQueue {
 
     /// [`CalendarQueue::look_ahead`] one event deep (the 1D chain's depth), without the
     /// general walk's counters and bounds: the same events and the same node as the walk
-    /// names. 637 → 622 instructions a collision at 10⁵ beads.
+    /// names. 637 → 622 instructions a collision at 10⁵ beads; for the general walk's users
+    /// the code around it grew, 3 277 → 3 290 at 10⁵ discs (3 347 until `Discs::prefetch` was
+    /// made always inline: the compiler had turned it into a call).
     #[inline]
     fn look_one_ahead<M: Model>(&self, model: &M) {
         let b = self.bucket + 1;
