@@ -155,8 +155,8 @@ pub fn normal_kick<V: Vector>(d: V, u: V, e: f64) -> V {
 /// `v_i' = ((1-e) v_i + (1+e) v_j)/2` and the mirror. For `e = 1` the velocities are exchanged
 /// as they are, which keeps the multiset of velocities to the last bit. (The formula gives the
 /// same numbers, `0·v_i + 2 v_j` halving without rounding, but for the sign of a zero and a
-/// `2 v_j` that overflows; and with `e` a constant 1, as for an elastic rule, the exchange
-/// costs nothing where the formula's multiplies by 0 cannot be left out: 622 → 610
+/// `2 v_j` that overflows. With `e` a constant 1, as for an elastic rule, the exchange is free,
+/// while the compiler may not drop the formula's multiplies by 0 (NaN, −0): 622 → 610
 /// instructions a collision in a chain of 10⁵ beads.)
 ///
 /// ```
