@@ -396,6 +396,14 @@ impl CalendarQueue {
         true
     }
 
+    /// The children of the current bucket's heap root (none, one or two): after the root,
+    /// the first of them is the next entry, unless a new one comes before it.
+    #[inline]
+    fn root_children(&self) -> &[u32] {
+        let n = self.current.len();
+        &self.current[1.min(n)..3.min(n)]
+    }
+
     /// Tells the model which events are probably next ([`Model::prefetch`]): the rest of the
     /// current bucket (the heap root's children), then the entries of the following buckets
     /// in bucket order, up to [`Model::look_ahead`] of them; and starts loading the first
@@ -410,7 +418,7 @@ impl CalendarQueue {
             return self.look_one_ahead(model);
         }
         let mut got = 0;
-        let kids = &self.current[1.min(self.current.len())..3.min(self.current.len())];
+        let kids = self.root_children();
         for &q in kids {
             got += 1;
             model.prefetch(&self.entry(q), got);
@@ -436,8 +444,7 @@ impl CalendarQueue {
     #[inline]
     fn look_one_ahead<M: Model>(&self, model: &M) {
         let b = self.bucket + 1;
-        let n = self.current.len();
-        let kids = &self.current[1.min(n)..3.min(n)];
+        let kids = self.root_children();
         let after = if kids.is_empty() {
             let q = self.heads[(b & self.mask) as usize];
             if q != NONE {
