@@ -296,6 +296,31 @@ impl<R: CollisionRule> Model for Chain<R> {
         }
     }
 
+    /// After an elastic exchange the two beads separate exactly (the pair was closing, so the
+    /// exchanged velocities open it by the same difference with its sign turned): the bead
+    /// behind has only its neighbour behind left to meet, the bead ahead only its neighbour
+    /// ahead, one contact time each instead of two, the same entry as [`Model::earliest`]
+    /// (tested). A rule that can dissipate keeps the general path: its rounded velocities may
+    /// leave the pair closing by an ulp, which is a contact at once.
+    #[inline(always)]
+    fn earliest_after(&self, p: usize, partner: usize) -> Event {
+        if !self.rule.is_elastic() {
+            return self.earliest(p);
+        }
+        // A partner is a neighbour, `p ± 1`, or lies across the ring's seam. The pair left to
+        // ask starts at bead `h`, an index past the end (or a pair cut short) when `p` is an
+        // end bead or its partner lies across the seam: those take the general path.
+        debug_assert!(p.abs_diff(partner) == 1 || p.abs_diff(partner) + 1 == self.beads.len());
+        let h = if partner > p { p.wrapping_sub(1) } else { p };
+        let Some([a, b]) = self.beads.get(h..).and_then(|s| s.first_chunk::<2>()) else {
+            return self.earliest_at_end(p);
+        };
+        // Every bead's index fits in u32, and the pair's come in order.
+        self.contact_time(a, b, 0.0).map_or(Event::NEVER, |t| {
+            Event::ordered_pair(t, h as u32, a.count, h as u32 + 1, b.count)
+        })
+    }
+
     /// In one dimension order never changes, so the only pairs that can ever touch are
     /// neighbours: the full scan recomputes every neighbour contact and every wall event from
     /// scratch each step (O(N) per event). Non-neighbours are not scanned; their contact

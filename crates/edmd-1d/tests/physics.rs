@@ -219,6 +219,62 @@ fn a_beads_earliest_event_is_the_minimum_of_its_predictions() {
     }
 }
 
+/// After an elastic pair collision `Chain::earliest_after` asks each bead only its other
+/// neighbour (the exchange leaves the pair separating exactly): both beads' answers must be
+/// their `earliest` events, to the bit, at the ends of walled and open lines, across a ring's
+/// seam, on rings of two and three beads, and for beads that start in contact (collisions at
+/// one instant). The elastic rule and a constant one with e = 1 both take the short path.
+#[test]
+fn an_elastic_pairs_entries_after_their_collision_are_their_earliest_events() {
+    fn follow<R: edmd_core::CollisionRule>(chain: Chain<R>, what: &str) {
+        let key = |e: Event| (e.time.to_bits(), e.i, e.j, e.kind, e.count_i, e.count_j);
+        let mut sim = Simulation::new(chain, EarliestEventQueue::new(), (), 0.0);
+        let mut pairs = 0;
+        for _ in 0..600 {
+            let Some(ev) = sim.step(f64::INFINITY) else {
+                break;
+            };
+            if ev.kind != edmd_core::EventKind::Pair {
+                continue;
+            }
+            pairs += 1;
+            let (i, j) = (ev.i as usize, ev.j as usize);
+            for (p, partner) in [(i, j), (j, i)] {
+                assert_eq!(
+                    key(sim.model.earliest_after(p, partner)),
+                    key(sim.model.earliest(p)),
+                    "{what}: bead {p} after its collision with {partner} at {}",
+                    ev.time
+                );
+            }
+        }
+        assert!(pairs > 20, "{what}: only {pairs} pair collisions");
+    }
+    for (seed, ends, n) in [
+        (21, r#""left": "wall", "right": "wall""#, 40),
+        (22, r#""left": "open", "right": "wall""#, 40),
+        (23, r#""periodic": true"#, 40),
+        (24, r#""periodic": true"#, 3),
+        (25, r#""periodic": true"#, 2),
+        (26, r#""left": "wall", "right": "wall""#, 2),
+    ] {
+        let p = random_chain(ends, 30.0, 0.2, n, seed);
+        follow(p.chain(Elastic), &format!("seed {seed}, elastic"));
+        follow(p.chain(constant(1.0, 1.0)), &format!("seed {seed}, e = 1"));
+    }
+    // A column in contact driven into a wall: every collision of the cascade at one instant.
+    let column = Chain::new(
+        &[1.0, 2.0, 3.0, 4.0, 5.0],
+        &[0.0, 0.0, 0.0, 0.0, -1.0],
+        0.5,
+        1.0,
+        8.0,
+        WALLS,
+        Elastic,
+    );
+    follow(column, "column in contact");
+}
+
 /// From 2·10⁴ beads up the calendar queue tells the chain its next events and the chain
 /// prefetches the beads they will read (`Model::look_ahead`): a hint, which must change no
 /// event, at the ends of a walled line and across the seam of a ring alike.

@@ -562,8 +562,8 @@ impl<M: Model> Scheduler<M> for CalendarQueue {
             Outcome::Two(i, j) => {
                 // Both predictions first (they do not read the queue), so that the two moves
                 // that follow have their buckets' heads on the way.
-                let ei = earliest(model, i);
-                let ej = earliest(model, j);
+                let ei = model.earliest_after(i, j);
+                let ej = model.earliest_after(j, i);
                 self.set(i, ei);
                 self.set(j, ej);
             }

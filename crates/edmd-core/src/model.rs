@@ -66,6 +66,17 @@ pub trait Model {
         earliest_predicted(self, i)
     }
 
+    /// The entry of particle `p` just after its pair collision with `partner` (each of an
+    /// [`Outcome::Two`]), for the queues that keep one event per particle. The default is
+    /// [`Model::earliest`]. A model may leave out what it knows cannot be earliest, as long
+    /// as the entry is the same event: an elastic chain's two beads separate after their
+    /// exchange, so each has one neighbour left to ask instead of two.
+    #[inline]
+    fn earliest_after(&self, p: usize, partner: usize) -> Event {
+        let _ = partner;
+        self.earliest(p)
+    }
+
     /// The entry of particle `i` after a [`Outcome::Regrouped`] crossing, for the queues that
     /// keep one event per particle. The default is [`Model::earliest`]. A model may answer
     /// from less work if it returns an entry that keeps the event sequence (the discs: the best

@@ -41,7 +41,9 @@ pub trait CollisionRule {
     fn wall(&mut self, t: f64, i: usize, approach: f64) -> f64;
     /// The time origin moved back by `shift`.
     fn rebase(&mut self, _shift: f64) {}
-    /// Does every collision conserve energy? (Lets observers and checks skip work.)
+    /// Does every collision conserve energy, every restitution being exactly 1? (Lets
+    /// observers and checks skip work, and an elastic chain's next predictions skip the pair
+    /// that just collided, which the exchange of velocities leaves separating.)
     fn is_elastic(&self) -> bool {
         false
     }

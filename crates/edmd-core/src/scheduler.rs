@@ -301,8 +301,10 @@ impl<M: Model> Scheduler<M> for EarliestEventQueue {
                 self.set(i, e);
             }
             Outcome::Two(i, j) => {
-                self.refresh(model, i);
-                self.refresh(model, j);
+                let ei = model.earliest_after(i, j);
+                let ej = model.earliest_after(j, i);
+                self.set(i, ei);
+                self.set(j, ej);
             }
         }
     }
