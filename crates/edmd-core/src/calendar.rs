@@ -499,17 +499,20 @@ impl<M: Model> Scheduler<M> for CalendarQueue {
         let now = times().fold(f64::INFINITY, f64::min);
         let (sum, count) = times().fold((0.0, 0usize), |(s, k), t| (s + (t - now), k + 1));
         let mean = if count == 0 { 0.0 } else { sum / count as f64 };
-        // About one entry per bucket where events are dense; the ring spans ~2× the mean
-        // look-ahead of the entries. Measured with callgrind (instructions per collision,
-        // width in units of mean look-ahead / N): 1D chain N = 10⁵: 0.25 → 830, 0.5 → 814,
-        // 1 → 829, 2 → 862, 4 → 903; discs N = 10⁴ φ = 0.6: 3 847, 3 799, 3 812, 3 858, 3 919.
-        // The optimum is flat between 0.5 and 1; 1 keeps fewer empty buckets to step over and
-        // less in the overflow list.
-        let width = if mean > 0.0 && n > 0 {
-            mean / n as f64
-        } else {
-            1.0
-        };
+        // About one entry per bucket at the front of the queue, where the entries are taken:
+        // the width is the front quarter of the mean look-ahead over the entries due within
+        // it (at least the earliest one). The mean alone (width = mean look-ahead / N) put 2.0
+        // entries a bucket at the front of a chain of 10⁵ beads (1.7 at 10³), whose slow
+        // pairs' far entries stretch the mean, and 1.1–1.4 at the front of 10⁴ discs.
+        // Instructions a collision (cachegrind, `xtask bench --one`), against the mean alone:
+        // 1D chain N = 10⁵ 580 → 567 (half the mean: 567; a tenth of the mean for the front:
+        // 570, a half: 573), N = 10³ 525 → 527; discs N = 10⁴ φ = 0.6 2 620 → 2 617 (half the
+        // mean: 2 626), φ = 0.3 3 238 → 3 241, N = 10⁵ φ = 0.6 3 290 → 3 271, N = 10⁶ 3 287 →
+        // 3 266 with the same 16.6 lines a collision missing a 32 MB cache. The ring's 2N
+        // buckets span about the mean look-ahead or more.
+        let span = 0.25 * mean;
+        let near = times().filter(|&t| t - now < span).count();
+        let width = if mean > 0.0 { span / near as f64 } else { 1.0 };
         let buckets = (2 * n).next_power_of_two().max(16);
         self.base = if now.is_finite() { now } else { 0.0 };
         self.inv_width = 1.0 / width;
