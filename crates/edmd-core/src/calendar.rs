@@ -506,10 +506,10 @@ impl<M: Model> Scheduler<M> for CalendarQueue {
         // pairs' far entries stretch the mean, and 1.1–1.4 at the front of 10⁴ discs.
         // Instructions a collision (cachegrind, `xtask bench --one`), against the mean alone:
         // 1D chain N = 10⁵ 580 → 567 (half the mean: 567; a tenth of the mean for the front:
-        // 570, a half: 573), N = 10³ 525 → 527; discs N = 10⁴ φ = 0.6 2 620 → 2 617 (half the
-        // mean: 2 626), φ = 0.3 3 238 → 3 241, N = 10⁵ φ = 0.6 3 290 → 3 271, N = 10⁶ 3 287 →
-        // 3 266 with the same 16.6 lines a collision missing a 32 MB cache. The ring's 2N
-        // buckets span about the mean look-ahead or more.
+        // 570, a half: 573), N = 10³ 525 → 527, N = 10⁶ 650 → 580; discs N = 10⁴ φ = 0.6
+        // 2 620 → 2 617 (half the mean: 2 626), φ = 0.3 3 238 → 3 241, N = 10⁵ φ = 0.6 3 290
+        // → 3 271, N = 10⁶ 3 287 → 3 266 with the same 16.6 lines a collision missing a 32 MB
+        // cache. The ring's 2N buckets span about the mean look-ahead or more.
         let span = 0.25 * mean;
         let near = times().filter(|&t| t - now < span).count();
         let width = if mean > 0.0 { span / near as f64 } else { 1.0 };
