@@ -7,7 +7,7 @@ use common::{constant, OPEN, WALLS};
 use edmd_1d::{Chain, Scene};
 use edmd_core::{
     AllPairs, CalendarQueue, Constant, EarliestEventQueue, Elastic, Event, EventHeap, EventRecord,
-    Model, Scheduler, Simulation, Stop,
+    LadderQueue, Model, Scheduler, Simulation, Stop,
 };
 
 #[test]
@@ -168,6 +168,8 @@ fn priority_queues_and_all_pairs_scan_give_identical_event_sequences() {
         let c = sequence(&p, EarliestEventQueue::new(), e);
         let d = sequence(&p, CalendarQueue::new(), e);
         assert_eq!(d, b, "seed {seed}: calendar queue vs all-pairs");
+        let l = sequence(&p, LadderQueue::new(), e);
+        assert_eq!(l, b, "seed {seed}: ladder queue vs all-pairs");
         assert!(a.len() > 100, "seed {seed}: only {} events", a.len());
         assert_eq!(a, b, "seed {seed}: heap vs all-pairs");
         assert_eq!(c, b, "seed {seed}: earliest-event queue vs all-pairs");
@@ -279,7 +281,7 @@ fn an_elastic_pairs_entries_after_their_collision_are_their_earliest_events() {
 /// prefetches the beads they will read (`Model::look_ahead`): a hint, which must change no
 /// event, at the ends of a walled line and across the seam of a ring alike.
 #[test]
-fn the_calendar_look_ahead_of_a_long_chain_keeps_the_sequence() {
+fn the_calendar_and_ladder_look_ahead_of_a_long_chain_keeps_the_sequence() {
     for (seed, ends) in [
         (6, r#""left": "wall", "right": "wall""#),
         (7, r#""periodic": true"#),
@@ -290,6 +292,8 @@ fn the_calendar_look_ahead_of_a_long_chain_keeps_the_sequence() {
         let d = sequence(&p, CalendarQueue::new(), 1.0);
         assert_eq!(c.len(), 3000, "seed {seed}");
         assert_eq!(d, c, "seed {seed}: calendar queue vs earliest-event queue");
+        let l = sequence(&p, LadderQueue::new(), 1.0);
+        assert_eq!(l, c, "seed {seed}: ladder queue vs earliest-event queue");
     }
 }
 

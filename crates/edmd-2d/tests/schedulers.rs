@@ -7,8 +7,8 @@ mod common;
 
 use edmd_2d::{Boundary, Discs, Domain, System};
 use edmd_core::{
-    AllPairs, CalendarQueue, EarliestEventQueue, Elastic, EventHeap, EventRecord, Model, Scheduler,
-    Simulation, Stop,
+    AllPairs, CalendarQueue, EarliestEventQueue, Elastic, EventHeap, EventRecord, LadderQueue,
+    Model, Scheduler, Simulation, Stop,
 };
 
 type Record = Vec<(u64, bool, usize, usize)>;
@@ -73,6 +73,8 @@ fn assert_identical(s: &System, what: &str) {
     assert!(e == a, "{what}: earliest-event queue differs");
     let c = run_with(s, CalendarQueue::new(), 10_000);
     assert!(c == a, "{what}: calendar queue differs");
+    let l = run_with(s, LadderQueue::new(), 10_000);
+    assert!(l == a, "{what}: ladder queue differs");
 }
 
 #[test]
@@ -202,6 +204,8 @@ fn crossings_predicted_from_the_kept_pair_give_the_heap_sequence_over_long_runs(
             &calendar,
             &format!("{boundary:?} φ = {phi}: calendar"),
         );
+        let ladder = run_with(&s, LadderQueue::new(), k);
+        assert_same_prefix(&heap, &ladder, &format!("{boundary:?} φ = {phi}: ladder"));
         assert!(
             run_with(&s, EarliestEventQueue::new(), k) == heap,
             "{boundary:?} φ = {phi}: earliest-event queue differs"
@@ -213,7 +217,7 @@ fn crossings_predicted_from_the_kept_pair_give_the_heap_sequence_over_long_runs(
 /// prefetches what they will read (`Model::look_ahead`): a hint that reads the cell list of
 /// discs near walls and across periodic faces, and must change no collision.
 #[test]
-fn the_calendar_look_ahead_of_a_large_box_keeps_the_sequence() {
+fn the_calendar_and_ladder_look_ahead_of_a_large_box_keeps_the_sequence() {
     for (boundary, phi, seed) in [
         ([Boundary::Periodic; 2], 0.6, 61),
         ([Boundary::Walls; 2], 0.3, 62),
@@ -229,5 +233,7 @@ fn the_calendar_look_ahead_of_a_large_box_keeps_the_sequence() {
             &calendar,
             &format!("{boundary:?} φ = {phi}: calendar"),
         );
+        let ladder = run_with(&s, LadderQueue::new(), k);
+        assert_same_prefix(&queue, &ladder, &format!("{boundary:?} φ = {phi}: ladder"));
     }
 }

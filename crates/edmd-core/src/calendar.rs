@@ -40,13 +40,7 @@ const OVERFLOW: Place = u32::MAX - 2;
 #[derive(Debug, Clone, Copy)]
 #[repr(align(32))]
 struct Node {
-    /// The entry's time (∞: no entry).
-    time: f64,
-    /// The partner, or the wall or face number.
-    other: u32,
-    /// The event's counters, as it has them.
-    count_i: u32,
-    count_j: u32,
+    entry: Entry,
     /// Intrusive list link (ring bucket or overflow).
     next: u32,
     /// The previous entry of its list, or its position in the current bucket's heap (an entry
@@ -55,20 +49,38 @@ struct Node {
     place: Place,
 }
 
+/// A particle's entry without its particle and kind: the part of an [`Event`] that the
+/// one-entry-per-particle queues keep in their records (16 bytes).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Entry {
+    /// The entry's time (∞: no entry).
+    pub(crate) time: f64,
+    /// The partner, or the wall or face number.
+    other: u32,
+    /// The event's counters, as it has them.
+    count_i: u32,
+    count_j: u32,
+}
+
 const EMPTY_NODE: Node = Node {
-    time: f64::INFINITY,
-    other: NONE,
-    count_i: 0,
-    count_j: 0,
+    entry: Entry::EMPTY,
     next: NONE,
     prev: NONE,
     place: NOWHERE,
 };
 
-impl Node {
+impl Entry {
+    /// No entry.
+    pub(crate) const EMPTY: Entry = Entry {
+        time: f64::INFINITY,
+        other: NONE,
+        count_i: 0,
+        count_j: 0,
+    };
+
     /// Particle `p`'s entry `e` (one of `p`'s events, or [`Event::NEVER`]).
     #[inline]
-    fn store(&mut self, p: u32, e: &Event) {
+    pub(crate) fn store(&mut self, p: u32, e: &Event) {
         debug_assert!(e.time == f64::INFINITY || e.i == p || e.j == p);
         self.time = e.time;
         // The one of `i`, `j` that is not `p` (`j` when both are: a wall or face numbered as
@@ -80,7 +92,7 @@ impl Node {
 
     /// Particle `p`'s entry, of kind `kind`, as the event it was.
     #[inline]
-    fn event(&self, p: u32, kind: EventKind) -> Event {
+    pub(crate) fn event(&self, p: u32, kind: EventKind) -> Event {
         let pair = kind == EventKind::Pair;
         Event {
             time: self.time,
@@ -180,14 +192,19 @@ impl CalendarQueue {
     /// Particle `p`'s entry.
     #[inline]
     fn entry(&self, p: u32) -> Event {
-        self.nodes[p as usize].event(p, self.kinds[p as usize])
+        self.nodes[p as usize]
+            .entry
+            .event(p, self.kinds[p as usize])
     }
 
     /// Whether `a`'s entry comes before `b`'s in the event order: the times decide but for an
     /// exact tie (or a NaN), which the whole events settle.
     #[inline]
     fn less(&self, a: u32, b: u32) -> bool {
-        let (ta, tb) = (self.nodes[a as usize].time, self.nodes[b as usize].time);
+        let (ta, tb) = (
+            self.nodes[a as usize].entry.time,
+            self.nodes[b as usize].entry.time,
+        );
         if ta < tb {
             true
         } else if ta > tb {
@@ -297,13 +314,13 @@ impl CalendarQueue {
     }
 
     fn attach(&mut self, p: u32) {
-        let k = self.index_of(self.nodes[p as usize].time);
+        let k = self.index_of(self.nodes[p as usize].entry.time);
         self.attach_at(p, k);
     }
 
     /// [`CalendarQueue::attach`] with the bucket index of the entry's time already computed.
     fn attach_at(&mut self, p: u32, k: u64) {
-        if self.nodes[p as usize].time == f64::INFINITY {
+        if self.nodes[p as usize].entry.time == f64::INFINITY {
             self.nodes[p as usize].place = NOWHERE;
             return;
         }
@@ -334,7 +351,7 @@ impl CalendarQueue {
             crate::hint::prefetch(&self.heads, (k & self.mask) as usize);
         }
         self.detach(p as u32);
-        self.nodes[p].store(p as u32, &e);
+        self.nodes[p].entry.store(p as u32, &e);
         self.kinds[p] = e.kind;
         self.attach_at(p as u32, k);
     }
@@ -464,6 +481,33 @@ impl CalendarQueue {
     }
 }
 
+/// The earliest finite time among `times` and the bucket width that puts about one entry a
+/// bucket at the front of the queue, where the entries are taken: the front quarter of the
+/// mean look-ahead from the earliest time over the entries due within it (at least the
+/// earliest one); width 1 when no two finite times differ. Iterates `times` three times
+/// instead of collecting them: a rebuild happens at every time-origin move, inside the event
+/// loop, which allocates nothing.
+///
+/// The mean alone (width = mean look-ahead / N) put 2.0 entries a bucket at the front of a
+/// chain of 10⁵ beads (1.7 at 10³), whose slow pairs' far entries stretch the mean, and
+/// 1.1–1.4 at the front of 10⁴ discs. Instructions a collision with the calendar
+/// (cachegrind, `xtask bench --one`), against the mean alone: 1D chain N = 10⁵ 580 → 567
+/// (half the mean: 567; a tenth of the mean for the front: 570, a half: 573), N = 10³ 525 →
+/// 527, N = 10⁶ 650 → 580; discs N = 10⁴ φ = 0.6 2 620 → 2 617 (half the mean: 2 626), φ =
+/// 0.3 3 238 → 3 241, N = 10⁵ φ = 0.6 3 290 → 3 271, N = 10⁶ 3 287 → 3 266 with the same 16.6
+/// lines a collision missing a 32 MB cache. A ring of 2N buckets spans about the mean
+/// look-ahead or more.
+pub(crate) fn front_width<I: Iterator<Item = f64> + Clone>(times: I) -> (f64, f64) {
+    let times = || times.clone().filter(|t| t.is_finite());
+    let now = times().fold(f64::INFINITY, f64::min);
+    let (sum, count) = times().fold((0.0, 0usize), |(s, k), t| (s + (t - now), k + 1));
+    let mean = if count == 0 { 0.0 } else { sum / count as f64 };
+    let span = 0.25 * mean;
+    let near = times().filter(|&t| t - now < span).count();
+    let width = if mean > 0.0 { span / near as f64 } else { 1.0 };
+    (now, width)
+}
+
 #[derive(Debug, Clone, Copy)]
 enum ListHead {
     Ring(usize),
@@ -482,37 +526,12 @@ impl<M: Model> Scheduler<M> for CalendarQueue {
         for p in 0..n {
             let e = earliest(model, p);
             let mut node = EMPTY_NODE;
-            node.store(p as u32, &e);
+            node.entry.store(p as u32, &e);
             self.nodes.push(node);
             self.kinds.push(e.kind);
         }
         self.nodes.push(EMPTY_NODE);
-        // The earliest finite time and the mean look-ahead from it, without a scratch vector:
-        // a rebuild happens at every time-origin move, inside the event loop, which allocates
-        // nothing.
-        let times = || {
-            self.nodes[..n]
-                .iter()
-                .map(|node| node.time)
-                .filter(|t| t.is_finite())
-        };
-        let now = times().fold(f64::INFINITY, f64::min);
-        let (sum, count) = times().fold((0.0, 0usize), |(s, k), t| (s + (t - now), k + 1));
-        let mean = if count == 0 { 0.0 } else { sum / count as f64 };
-        // About one entry per bucket at the front of the queue, where the entries are taken:
-        // the width is the front quarter of the mean look-ahead over the entries due within
-        // it (at least the earliest one). The mean alone (width = mean look-ahead / N) put 2.0
-        // entries a bucket at the front of a chain of 10⁵ beads (1.7 at 10³), whose slow
-        // pairs' far entries stretch the mean, and 1.1–1.4 at the front of 10⁴ discs.
-        // Instructions a collision (cachegrind, `xtask bench --one`), against the mean alone:
-        // 1D chain N = 10⁵ 580 → 567 (half the mean: 567; a tenth of the mean for the front:
-        // 570, a half: 573), N = 10³ 525 → 527, N = 10⁶ 650 → 580; discs N = 10⁴ φ = 0.6
-        // 2 620 → 2 617 (half the mean: 2 626), φ = 0.3 3 238 → 3 241, N = 10⁵ φ = 0.6 3 290
-        // → 3 271, N = 10⁶ 3 287 → 3 266 with the same 16.6 lines a collision missing a 32 MB
-        // cache. The ring's 2N buckets span about the mean look-ahead or more.
-        let span = 0.25 * mean;
-        let near = times().filter(|&t| t - now < span).count();
-        let width = if mean > 0.0 { span / near as f64 } else { 1.0 };
+        let (now, width) = front_width(self.nodes[..n].iter().map(|node| node.entry.time));
         let buckets = (2 * n).next_power_of_two().max(16);
         self.base = if now.is_finite() { now } else { 0.0 };
         self.inv_width = 1.0 / width;
@@ -640,7 +659,7 @@ mod tests {
         out
     }
 
-    /// The calendar queue and the earliest-event queue hand out every event of the timers
+    /// The calendar, ladder and earliest-event queues hand out every event of the timers
     /// `times` in the heap's order.
     fn assert_heap_order(times: Vec<Vec<f64>>) {
         let m = Timers {
@@ -651,6 +670,7 @@ mod tests {
         let heap = order(EventHeap::new(), m.clone());
         assert_eq!(heap.len(), events);
         assert_eq!(order(CalendarQueue::new(), m.clone()), heap);
+        assert_eq!(order(crate::LadderQueue::new(), m.clone()), heap);
         assert_eq!(order(EarliestEventQueue::new(), m), heap);
     }
 
@@ -703,8 +723,8 @@ mod tests {
         entries.push(crossing);
         for e in entries {
             let mut node = EMPTY_NODE;
-            node.store(p, &e);
-            let back = node.event(p, e.kind);
+            node.entry.store(p, &e);
+            let back = node.entry.event(p, e.kind);
             assert_eq!(
                 (back.time.to_bits(), back.i, back.j, back.kind),
                 (e.time.to_bits(), e.i, e.j, e.kind),

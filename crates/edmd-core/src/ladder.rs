@@ -1,0 +1,527 @@
+//! A two-rung ladder queue of one pending event per particle (after Tang, Goh and Thng, ACM
+//! Trans. Model. Comput. Simul. 15, 175 (2005)): the calendar queue's buckets
+//! ([`crate::CalendarQueue`]) without its writes at random places.
+//!
+//! Time is cut into buckets of width `w` as in the calendar, and the buckets into epochs of
+//! [`EPOCH`] buckets. Only the current epoch is bucketed: each of its buckets is a small
+//! vector of tickets. A later epoch is a log that tickets are appended to, unsorted, and that
+//! is dealt out to its buckets when the epoch comes; epochs past the ring of logs (about 2N
+//! buckets, as the calendar's ring) wait in one far log. A ticket names a particle and the
+//! bucket its entry was due in: moving an entry files a new ticket and leaves the old one
+//! behind, recognised as stale when its bucket comes up because the entry is no longer due
+//! there. So a move writes the end of one log (a few hundred of them are in use, their ends
+//! all in the cache) instead of a random bucket head and the list neighbours of two nodes, and
+//! an epoch's tickets are read in one pass. The current bucket is kept ordered by the full
+//! event order, so events leave in exactly the order of [`crate::Event`]: bit-identical to the
+//! other schedulers'.
+//!
+//! Faster than the calendar once the particles outgrow the cache, slower while they fit (it
+//! does a little more work a move, and its tickets take ~20 B a particle more):
+//! [`LADDER_FROM`] says where the default switches.
+
+use crate::calendar::{front_width, Entry};
+use crate::event::{Event, EventKind};
+use crate::model::{Model, Outcome};
+use crate::scheduler::{earliest, Scheduler};
+
+/// Particles from which [`crate::scene::SchedulerKind::Auto`] takes the ladder queue instead of
+/// the calendar. Alternating runs (`xtask bench --one SYS SCHED N …`, docs/performance.md,
+/// eighteenth round), ladder against calendar: 1D chains 1.10 at 10⁴ and 2·10⁴ beads, 1.0 at
+/// 5·10⁴, 0.88 at 10⁵, 0.65–0.69 at 10⁶; discs at φ = 0.6 1.02–1.04 at 10⁴, 1.0 at 2·10⁴,
+/// 0.91–0.94 at 5·10⁴, 0.84–0.89 at 10⁵, 0.87–0.90 at 10⁶.
+pub const LADDER_FROM: usize = 50_000;
+
+/// Buckets an epoch is cut into, as a power of two.
+const EPOCH_BITS: u32 = 10;
+/// Buckets an epoch.
+pub const EPOCH: usize = 1 << EPOCH_BITS;
+const IN_EPOCH: u64 = EPOCH as u64 - 1;
+
+/// A particle's entry.
+#[derive(Debug, Clone, Copy)]
+#[repr(align(32))]
+struct Record {
+    entry: Entry,
+    kind: EventKind,
+    /// Whether the entry sits in the current bucket (`LadderQueue::now`).
+    in_now: bool,
+}
+
+/// A note that particle `p`'s entry was due in bucket `slot` of its epoch when it was filed
+/// (8 bytes; see [`LadderQueue::live`] for how an old ticket is told from a live one).
+#[derive(Debug, Clone, Copy)]
+struct Ticket {
+    p: u32,
+    slot: u32,
+}
+
+/// The ladder queue; see the module docs.
+#[derive(Debug, Clone, Default)]
+pub struct LadderQueue {
+    records: Vec<Record>,
+    /// The current epoch's buckets.
+    buckets: Vec<Vec<Ticket>>,
+    in_buckets: usize,
+    /// The next epochs' logs, a ring (epoch `e` in slot `e mod logs.len()`).
+    logs: Vec<Vec<Ticket>>,
+    log_mask: u64,
+    in_logs: usize,
+    /// Tickets past the ring's epochs, and the earliest epoch among them.
+    far: Vec<Ticket>,
+    far_min: u64,
+    far_limit: usize,
+    /// The current bucket's live entries, latest first (the next one is last).
+    now: Vec<u32>,
+    base: f64,
+    inv_width: f64,
+    bucket: u64,
+    ahead: usize,
+}
+
+impl LadderQueue {
+    /// An empty queue; the bucket width is chosen from the event times at every rebuild.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    #[inline]
+    fn index_of(&self, t: f64) -> u64 {
+        // As the calendar's: saturating, times before the base in bucket 0.
+        let x = (t - self.base) * self.inv_width;
+        (x as i64).max(0) as u64
+    }
+
+    #[inline]
+    fn entry(&self, p: u32) -> Event {
+        let r = &self.records[p as usize];
+        r.entry.event(p, r.kind)
+    }
+
+    /// Whether `a`'s entry comes before `b`'s in the event order.
+    #[inline]
+    fn less(&self, a: u32, b: u32) -> bool {
+        let (ta, tb) = (
+            self.records[a as usize].entry.time,
+            self.records[b as usize].entry.time,
+        );
+        if ta < tb {
+            true
+        } else if ta > tb {
+            false
+        } else {
+            self.entry(a) < self.entry(b)
+        }
+    }
+
+    /// Puts `p` into the current bucket, in order.
+    #[inline]
+    fn push_now(&mut self, p: u32) {
+        let mut k = self.now.len();
+        self.now.push(p);
+        while k > 0 {
+            let q = self.now[k - 1];
+            if !self.less(q, p) {
+                break;
+            }
+            self.now[k] = q;
+            k -= 1;
+        }
+        self.now[k] = p;
+        self.records[p as usize].in_now = true;
+    }
+
+    /// Takes `p` out of the current bucket (most often the last, the event just handed out).
+    #[inline]
+    fn remove_now(&mut self, p: u32) {
+        if self.now.last() == Some(&p) {
+            self.now.pop();
+        } else if let Some(k) = self.now.iter().rposition(|&q| q == p) {
+            self.now.remove(k);
+        }
+        self.records[p as usize].in_now = false;
+    }
+
+    /// Files particle `p`'s live ticket for bucket `k`.
+    #[inline(always)]
+    fn file(&mut self, p: u32, k: u64) {
+        let k = k.max(self.bucket);
+        if k == self.bucket {
+            return self.push_now(p);
+        }
+        let t = Ticket {
+            p,
+            slot: (k & IN_EPOCH) as u32,
+        };
+        let (epoch, current) = (k >> EPOCH_BITS, self.bucket >> EPOCH_BITS);
+        if epoch == current {
+            self.buckets[(k & IN_EPOCH) as usize].push(t);
+            self.in_buckets += 1;
+        } else if epoch - current <= self.logs.len() as u64 {
+            let slot = (epoch & self.log_mask) as usize;
+            self.logs[slot].push(t);
+            self.in_logs += 1;
+        } else {
+            self.far.push(t);
+            self.far_min = self.far_min.min(epoch);
+            if self.far.len() > self.far_limit {
+                self.compact_far();
+            }
+        }
+    }
+
+    /// Replaces particle `p`'s entry with `e`.
+    #[inline(always)]
+    fn set(&mut self, p: usize, e: Event) {
+        let k = self.index_of(e.time);
+        if self.records[p].in_now {
+            self.remove_now(p as u32);
+        }
+        let r = &mut self.records[p];
+        r.entry.store(p as u32, &e);
+        r.kind = e.kind;
+        if e.time != f64::INFINITY {
+            self.file(p as u32, k);
+        }
+    }
+
+    /// Drops the far log's stale tickets and duplicates, so that entries moved again and
+    /// again far ahead do not pile up: the far log stays within twice its particles or N.
+    #[cold]
+    #[inline(never)]
+    fn compact_far(&mut self) {
+        let mut far = std::mem::take(&mut self.far);
+        far.retain(|t| self.far_bucket(t).is_some());
+        // Tickets of an entry moved within one far bucket all pass: one a particle is kept.
+        far.sort_unstable_by_key(|t| t.p);
+        far.dedup_by_key(|t| t.p);
+        self.far_min = far
+            .iter()
+            .filter_map(|t| self.far_bucket(t))
+            .map(|k| k >> EPOCH_BITS)
+            .min()
+            .unwrap_or(u64::MAX);
+        self.far = far;
+        self.far_limit = (2 * self.far.len()).max(self.records.len()).max(1024);
+    }
+
+    /// Whether ticket `t` of the current bucket names its particle's entry: the entry is
+    /// due in this bucket and not in the current bucket's list already. A moved entry's old
+    /// ticket fails the first test; a second ticket of the same bucket (an entry moved
+    /// within it) the second.
+    #[inline]
+    fn live(&self, t: &Ticket) -> bool {
+        let r = &self.records[t.p as usize];
+        !r.in_now && self.index_of(r.entry.time) == self.bucket
+    }
+
+    /// The bucket of far ticket `t`'s entry if the ticket may still name it (the entry is
+    /// not in the current bucket, and its bucket has the ticket's slot); duplicates that pass
+    /// are harmless, as [`LadderQueue::live`] takes the first and drops the rest.
+    #[inline]
+    fn far_bucket(&self, t: &Ticket) -> Option<u64> {
+        let r = &self.records[t.p as usize];
+        let k = self.index_of(r.entry.time);
+        (r.entry.time != f64::INFINITY && !r.in_now && k & IN_EPOCH == u64::from(t.slot))
+            .then_some(k)
+    }
+
+    /// Makes the current bucket non-empty if any entry exists; false if the queue is empty.
+    #[inline]
+    fn advance(&mut self) -> bool {
+        !self.now.is_empty() || self.walk_to_entry()
+    }
+
+    #[inline(never)]
+    fn walk_to_entry(&mut self) -> bool {
+        while self.now.is_empty() {
+            if self.in_buckets == 0 {
+                // Nothing left in this epoch: to the next epoch with tickets.
+                let next = (self.bucket >> EPOCH_BITS) + 1;
+                let epoch = if self.in_logs > 0 {
+                    next
+                } else if !self.far.is_empty() {
+                    next.max(self.far_min)
+                } else {
+                    return false;
+                };
+                self.enter(epoch);
+            } else {
+                self.bucket += 1;
+                if self.bucket & IN_EPOCH == 0 {
+                    self.enter(self.bucket >> EPOCH_BITS);
+                }
+            }
+            let slot = (self.bucket & IN_EPOCH) as usize;
+            let count = self.buckets[slot].len();
+            self.in_buckets -= count;
+            for k in 0..count {
+                let t = self.buckets[slot][k];
+                if self.live(&t) {
+                    self.push_now(t.p);
+                }
+            }
+            self.buckets[slot].clear();
+        }
+        true
+    }
+
+    /// Starts epoch `epoch` (later than the current one, whose buckets are empty): deals its
+    /// log out to the buckets, and the far log too when its earliest epoch is due.
+    fn enter(&mut self, epoch: u64) {
+        self.bucket = epoch << EPOCH_BITS;
+        let slot = (epoch & self.log_mask) as usize;
+        let mut log = std::mem::take(&mut self.logs[slot]);
+        // Every ticket in the slot is of this epoch: the ring's slots hold one epoch each,
+        // and a jump over epochs happens only when all logs are empty.
+        self.in_logs -= log.len();
+        self.in_buckets += log.len();
+        for t in log.drain(..) {
+            self.buckets[t.slot as usize].push(t);
+        }
+        self.logs[slot] = log;
+        if self.far_min <= epoch {
+            self.far_min = u64::MAX;
+            let mut far = std::mem::take(&mut self.far);
+            for t in far.drain(..) {
+                if let Some(k) = self.far_bucket(&t) {
+                    self.file(t.p, k);
+                }
+            }
+            // Keep the allocation when nothing went back to the far log.
+            if self.far.is_empty() {
+                self.far = far;
+            }
+        }
+    }
+
+    /// Tells the model which events are probably next ([`Model::prefetch`]), up to
+    /// [`Model::look_ahead`] of them: the rest of the current bucket, then the tickets of the
+    /// following buckets of the epoch in order (stale ones among them cost a wasted hint);
+    /// and starts loading the records of the bucket after those, so that naming them next
+    /// time finds them in the cache.
+    #[inline]
+    fn look_ahead<M: Model>(&self, model: &M) {
+        let depth = self.ahead;
+        if depth == 0 {
+            return;
+        }
+        let mut got = 0;
+        for &q in self.now.iter().rev().skip(1).take(depth) {
+            got += 1;
+            model.prefetch(&self.entry(q), got);
+        }
+        let mut b = self.bucket + 1;
+        while got < depth && b & IN_EPOCH != 0 && b <= self.bucket + depth as u64 {
+            for t in self.buckets[(b & IN_EPOCH) as usize]
+                .iter()
+                .take(depth - got)
+            {
+                got += 1;
+                model.prefetch(&self.entry(t.p), got);
+            }
+            b += 1;
+        }
+        if b & IN_EPOCH != 0 {
+            for t in self.buckets[(b & IN_EPOCH) as usize].iter().take(2) {
+                crate::hint::prefetch(&self.records, t.p as usize);
+            }
+        }
+    }
+}
+
+impl<M: Model> Scheduler<M> for LadderQueue {
+    fn rebuild(&mut self, model: &M) {
+        let n = model.len();
+        self.records.clear();
+        self.records.reserve_exact(n);
+        for p in 0..n {
+            let e = earliest(model, p);
+            let mut entry = Entry::EMPTY;
+            entry.store(p as u32, &e);
+            self.records.push(Record {
+                entry,
+                kind: e.kind,
+                in_now: false,
+            });
+        }
+        let (now, width) = front_width(self.records.iter().map(|r| r.entry.time));
+        self.base = if now.is_finite() { now } else { 0.0 };
+        self.inv_width = 1.0 / width;
+        self.bucket = 0;
+        // The ring of logs spans about 2N buckets, as the calendar's ring.
+        let logs = (2 * n).div_ceil(EPOCH).next_power_of_two().max(2);
+        self.buckets.resize_with(EPOCH, Vec::new);
+        self.buckets.iter_mut().for_each(Vec::clear);
+        self.logs.resize_with(logs, Vec::new);
+        self.logs.truncate(logs);
+        self.logs.iter_mut().for_each(Vec::clear);
+        self.log_mask = logs as u64 - 1;
+        self.in_buckets = 0;
+        self.in_logs = 0;
+        self.far.clear();
+        self.far_min = u64::MAX;
+        self.far_limit = n.max(1024);
+        self.now.clear();
+        self.ahead = model.look_ahead();
+        for p in 0..n {
+            let t = self.records[p].entry.time;
+            if t != f64::INFINITY {
+                let k = self.index_of(t);
+                self.file(p as u32, k);
+            }
+        }
+    }
+
+    #[inline]
+    fn next(&mut self, model: &M, horizon: f64) -> Option<Event> {
+        loop {
+            if !self.advance() {
+                return None;
+            }
+            let p = self.now[self.now.len() - 1];
+            let e = self.entry(p);
+            if !model.is_current(&e) {
+                let fresh = earliest(model, p as usize);
+                self.set(p as usize, fresh);
+                continue;
+            }
+            self.look_ahead(model);
+            return (e.time <= horizon).then_some(e);
+        }
+    }
+
+    #[inline]
+    fn update(&mut self, model: &M, outcome: Outcome) {
+        match outcome {
+            Outcome::One(i) => {
+                let e = earliest(model, i);
+                self.set(i, e);
+            }
+            Outcome::Regrouped(i) => {
+                let e = model.earliest_regrouped(i);
+                self.set(i, e);
+            }
+            Outcome::Two(i, j) => {
+                let ei = model.earliest_after(i, j);
+                let ej = model.earliest_after(j, i);
+                self.set(i, ei);
+                self.set(j, ej);
+            }
+        }
+    }
+
+    fn pending(&self) -> usize {
+        self.records.len()
+    }
+
+    fn name(&self) -> &'static str {
+        "ladder queue"
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::observe::Observer;
+    use crate::scheduler::EventHeap;
+
+    /// Particle 0 fires a wall event every unit of time, and each of them moves its pair
+    /// event with particle 1 to a new time ~10¹² ahead (a partner far away whose prediction
+    /// changed), which the bucket width fitted to the first times leaves far past the ring:
+    /// every move files a far ticket and leaves the last one stale. Particles 2.. fire once
+    /// each, early.
+    #[derive(Clone)]
+    struct FarMover {
+        count: Vec<u32>,
+        fires: u32,
+    }
+
+    impl FarMover {
+        fn pair(&self) -> Event {
+            let (c0, c1) = (self.count[0], self.count[1]);
+            Event::pair(1e12 + f64::from(c0), 0, c0, 1, c1)
+        }
+    }
+
+    impl Model for FarMover {
+        fn len(&self) -> usize {
+            self.count.len()
+        }
+        fn counter(&self, i: usize) -> u32 {
+            self.count[i]
+        }
+        fn predict<F: FnMut(Event)>(&self, i: usize, sink: &mut F) {
+            let c = self.count[i];
+            match i {
+                0 | 1 => {
+                    if i == 0 && c < self.fires {
+                        sink(Event::wall(1.0 + f64::from(c), 0, c, 0));
+                    }
+                    if self.count[1] == 0 {
+                        sink(self.pair());
+                    }
+                }
+                _ if c == 0 => sink(Event::wall(0.5 + i as f64 * 1e-3, i, c, 0)),
+                _ => {}
+            }
+        }
+        fn predict_all<F: FnMut(Event)>(&self, sink: &mut F) {
+            for i in 0..self.len() {
+                self.predict(i, sink);
+            }
+        }
+        fn execute<O: Observer>(&mut self, e: &Event, _: &mut O) -> Outcome {
+            let i = e.i as usize;
+            self.count[i] += 1;
+            match (i, e.kind) {
+                (0, EventKind::Pair) => {
+                    self.count[1] += 1;
+                    Outcome::Two(0, 1)
+                }
+                (0, _) => Outcome::Two(0, 1),
+                _ => Outcome::One(i),
+            }
+        }
+        fn synchronise(&mut self, _: f64) {}
+        fn rebase(&mut self, _: f64) {}
+        fn kinetic_energy(&self) -> f64 {
+            0.0
+        }
+    }
+
+    fn order<S: Scheduler<FarMover>>(mut s: S, mut m: FarMover) -> Vec<(u64, u32, u32)> {
+        s.rebuild(&m);
+        let mut out = Vec::new();
+        while let Some(e) = s.next(&m, f64::INFINITY) {
+            out.push((e.time.to_bits(), e.i, e.count_i));
+            let o = m.execute(&e, &mut ());
+            s.update(&m, o);
+        }
+        out
+    }
+
+    #[test]
+    fn entries_moved_far_ahead_again_and_again_leave_in_the_heaps_order() {
+        let m = FarMover {
+            count: vec![0; 50],
+            fires: 5000,
+        };
+        let heap = order(EventHeap::new(), m.clone());
+        // Particle 0's wall events, the other 48 particles' one each, and the pair.
+        assert_eq!(heap.len(), 5000 + 48 + 1);
+        assert_eq!(heap.last().map(|e| e.0), Some((1e12f64 + 5000.0).to_bits()));
+        let mut q = LadderQueue::new();
+        assert_eq!(order(q.clone(), m.clone()), heap);
+        // Halfway, the far log holds no more than twice its live tickets or N (here one live
+        // ticket, and 1024 as the floor): 2500 moves were filed there.
+        let mut m = m;
+        q.rebuild(&m);
+        for _ in 0..2500 {
+            let e = q.next(&m, f64::INFINITY).unwrap();
+            let o = m.execute(&e, &mut ());
+            q.update(&m, o);
+        }
+        assert!(q.far.len() <= 1024 + 1, "far log {}", q.far.len());
+        assert_eq!(m.count[0], 2500 - 48);
+    }
+}
