@@ -81,14 +81,14 @@ fn state(v: &Value) -> Value {
 
 #[test]
 fn a_restart_continues_the_run_bit_for_bit() {
-    for scheduler in ["queue", "heap", "calendar", "all-pairs"] {
+    for scheduler in ["queue", "heap", "calendar", "ladder", "auto", "all-pairs"] {
         restart_with(TC_SCENE, scheduler, true);
     }
 }
 
 #[test]
 fn a_two_dimensional_restart_continues_the_run_bit_for_bit() {
-    for scheduler in ["queue", "heap", "calendar", "all-pairs"] {
+    for scheduler in ["queue", "heap", "calendar", "ladder", "auto", "all-pairs"] {
         restart_with(TC_SCENE_2D, scheduler, true);
     }
 }

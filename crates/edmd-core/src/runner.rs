@@ -13,6 +13,7 @@
 use crate::calendar::CalendarQueue;
 use crate::error::{EdmdError, Result};
 use crate::io::AtomicFile;
+use crate::ladder::LadderQueue;
 use crate::model::Model;
 use crate::observe::{Observer, PairCollision, Tally, WallCollision};
 use crate::output::thermo::{self, ThermoLog};
@@ -254,10 +255,13 @@ pub fn run<M: Engine>(model: M, opts: &RunOptions) -> Result<RunOutput> {
 
 /// Runs `model` as `opts` says, writing `outputs` on the way.
 pub fn run_with<M: Engine>(model: M, opts: &RunOptions, outputs: Outputs<'_>) -> Result<RunOutput> {
-    match opts.scheduler {
+    match opts.scheduler.for_particles(model.len()) {
         SchedulerKind::Queue => with_scheduler(model, EarliestEventQueue::new(), opts, outputs),
         SchedulerKind::Heap => with_scheduler(model, EventHeap::new(), opts, outputs),
-        SchedulerKind::Calendar => with_scheduler(model, CalendarQueue::new(), opts, outputs),
+        SchedulerKind::Calendar | SchedulerKind::Auto => {
+            with_scheduler(model, CalendarQueue::new(), opts, outputs)
+        }
+        SchedulerKind::Ladder => with_scheduler(model, LadderQueue::new(), opts, outputs),
         SchedulerKind::AllPairs => with_scheduler(model, AllPairs, opts, outputs),
     }
 }

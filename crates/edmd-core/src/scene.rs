@@ -94,10 +94,18 @@ impl StopSpec {
 #[derive(Debug, Clone, Copy, Default, Deserialize, Serialize, PartialEq, Eq)]
 #[serde(rename_all = "kebab-case")]
 pub enum SchedulerKind {
-    /// One pending event per particle in an O(1) calendar queue (Paul 2007): the default,
-    /// fewest instructions per collision in the measurements of `docs/performance.md`.
+    /// The default: [`SchedulerKind::Calendar`] below [`crate::ladder::LADDER_FROM`]
+    /// particles, [`SchedulerKind::Ladder`] from there, the faster of the two on each side in
+    /// the measurements of `docs/performance.md` (eighteenth round).
     #[default]
+    Auto,
+    /// One pending event per particle in an O(1) calendar queue (Paul 2007): fewest
+    /// instructions per collision while the system fits in the cache.
     Calendar,
+    /// One pending event per particle in an O(1) two-rung ladder queue (Tang et al. 2005),
+    /// whose moves append to logs instead of writing list nodes at random places: faster than
+    /// the calendar once the system outgrows the cache.
+    Ladder,
     /// One pending event per particle in an indexed 4-ary heap (O(log N) per event, N
     /// entries).
     Queue,
@@ -105,6 +113,25 @@ pub enum SchedulerKind {
     Heap,
     /// Reference scan of all pairs every step (O(N²) per event).
     AllPairs,
+}
+
+impl SchedulerKind {
+    /// The scheduler this choice means for a system of `n` particles: [`SchedulerKind::Auto`]
+    /// resolved, every other kind itself.
+    ///
+    /// ```
+    /// use edmd_core::scene::SchedulerKind;
+    /// assert_eq!(SchedulerKind::Auto.for_particles(1000), SchedulerKind::Calendar);
+    /// assert_eq!(SchedulerKind::Auto.for_particles(1_000_000), SchedulerKind::Ladder);
+    /// assert_eq!(SchedulerKind::Heap.for_particles(1_000_000), SchedulerKind::Heap);
+    /// ```
+    pub fn for_particles(self, n: usize) -> SchedulerKind {
+        match self {
+            SchedulerKind::Auto if n >= crate::ladder::LADDER_FROM => SchedulerKind::Ladder,
+            SchedulerKind::Auto => SchedulerKind::Calendar,
+            kind => kind,
+        }
+    }
 }
 
 /// `"collapse.model"`: the regularisation of inelastic collapse.
