@@ -15,8 +15,8 @@ use edmd_1d::Scene as ChainScene;
 use edmd_2d::generate::{hexagonal_fluid, shuffled};
 use edmd_2d::Discs;
 use edmd_core::{
-    AllPairs, CalendarQueue, EarliestEventQueue, Elastic, EventHeap, Model, Scheduler, Simulation,
-    Stop,
+    AllPairs, CalendarQueue, EarliestEventQueue, Elastic, EventHeap, LadderQueue, Model, Scheduler,
+    Simulation, Stop,
 };
 use rand::Rng as _;
 use serde::{Deserialize, Serialize};
@@ -64,7 +64,7 @@ fn jobs(quick: bool) -> Vec<Job> {
         };
         let k = if quick { 300_000 } else { 2_000_000 };
         for phi in [0.3, 0.6] {
-            for s in ["queue", "calendar"] {
+            for s in ONE_EVENT {
                 v.push(("2d", s, n, phi, eq, k));
             }
         }
@@ -101,11 +101,14 @@ fn jobs(quick: bool) -> Vec<Job> {
         ));
     }
     let k1 = if quick { 2_000_000 } else { 20_000_000 };
-    for s in ["queue", "calendar"] {
+    for s in ONE_EVENT {
         v.push(("1d", s, 100_000, 0.25, 10, k1));
     }
     v
 }
+
+/// The one-event-per-particle schedulers, which the table, the plot and the targets compare.
+const ONE_EVENT: [&str; 3] = ["queue", "calendar", "ladder"];
 
 /// Runs per figure (the fastest is kept) for N ≤ 10⁵ in the full run: on a shared machine the
 /// fastest of several is the best estimate of the uncontended cost.
@@ -234,6 +237,7 @@ pub fn one(args: &[&str]) -> Result<bool, String> {
             match *scheduler {
                 "queue" => time(model, EarliestEventQueue::new(), k)?,
                 "calendar" => time(model, CalendarQueue::new(), k)?,
+                "ladder" => time(model, LadderQueue::new(), k)?,
                 "heap" => time(model, EventHeap::new(), k)?,
                 "all-pairs" => time(model, AllPairs, k)?,
                 s => return Err(format!("unknown scheduler {s}")),
@@ -244,6 +248,7 @@ pub fn one(args: &[&str]) -> Result<bool, String> {
             match *scheduler {
                 "queue" => time(chain, EarliestEventQueue::new(), k)?,
                 "calendar" => time(chain, CalendarQueue::new(), k)?,
+                "ladder" => time(chain, LadderQueue::new(), k)?,
                 "heap" => time(chain, EventHeap::new(), k)?,
                 s => return Err(format!("unknown scheduler {s}")),
             }
@@ -268,7 +273,7 @@ pub fn one(args: &[&str]) -> Result<bool, String> {
 }
 
 /// An equilibrated periodic hard-disc fluid (radius 1): hexagonal lattice, Maxwell–Boltzmann
-/// velocities, `eq` collisions per disc under the default queue to melt it, clocks rebased.
+/// velocities, `eq` collisions per disc under the earliest-event queue to melt it, clocks rebased.
 /// `2d-shuffled` lists the discs in a random order first ([`shuffled`], seed 2), as a long run
 /// leaves them, and keeps the default renumbering; `2d-shuffled-kept` also turns it off.
 fn fluid(n: usize, phi: f64, eq: u64, store: &str) -> Result<Discs<Elastic>, String> {
@@ -432,12 +437,12 @@ fn series(figures: &[Figure], system: &str, scheduler: &str, phi: f64) -> Vec<(f
 /// scan, and reference slopes through the first points (N² for the scan, log N for the queue).
 fn plot(figures: &[Figure]) -> Plot {
     let mut s = Vec::new();
-    for (name, sched) in [("queue", "queue"), ("calendar", "calendar")] {
+    for sched in ONE_EVENT {
         for phi in [0.3, 0.6] {
             let pts = series(figures, "2d", sched, phi);
             if !pts.is_empty() {
                 s.push(Series::new(
-                    format!("{name}, φ = {phi}"),
+                    format!("{sched}, φ = {phi}"),
                     pts,
                     Style::LinePoints,
                 ));
@@ -512,7 +517,7 @@ fn report(figures: &[Figure], quick: bool, conditions: &Conditions) -> String {
         md,
         "2D: periodic box, discs of radius 1 on a hexagonal lattice at area fraction φ, \
          Maxwell–Boltzmann velocities (T = 1, seed 1), equilibrated 20 collisions per disc (3 at \
-         N = 10⁶, 5 in `--quick`) under the default queue. `2d-shuffled`: the same fluid with its \
+         N = 10⁶, 5 in `--quick`) under the earliest-event queue. `2d-shuffled`: the same fluid with its \
          discs listed in a seeded random order, as a long run leaves them, stored in cell order as \
          by default; `2d-shuffled-kept`: the same, renumbering off. 1D: elastic chain of rods \
          (radius 0.25, line fraction 0.25) between walls.\n"
@@ -555,7 +560,7 @@ fn best(figures: &[Figure], system: &str, n: usize, phi: f64) -> Option<(f64, St
     figures
         .iter()
         .filter(|f| f.system == system && f.n == n && f.phi == phi)
-        .filter(|f| f.scheduler == "queue" || f.scheduler == "calendar")
+        .filter(|f| ONE_EVENT.contains(&f.scheduler.as_str()))
         .map(|f| (f.collisions_per_second, f.scheduler.clone()))
         .max_by(|a, b| a.0.total_cmp(&b.0))
 }
@@ -584,8 +589,15 @@ fn targets(md: &mut String, figures: &[Figure]) {
     rate("2D N = 10⁴, φ = 0.3", "2d", 10_000, 0.3, 1.5e6, md);
     rate("2D N = 10⁶, φ = 0.6", "2d", 1_000_000, 0.6, 1.5e6, md);
     rate("1D chain N = 10⁵", "1d", 100_000, 0.25, 2e7, md);
-    for s in ["queue", "calendar"] {
+    // Each queue, and the default (`"auto"`: the calendar below `LADDER_FROM` discs, the
+    // ladder from there).
+    for s in ONE_EVENT.into_iter().chain(["auto"]) {
         let at = |n: usize| {
+            let s = match s {
+                "auto" if n >= edmd_core::ladder::LADDER_FROM => "ladder",
+                "auto" => "calendar",
+                s => s,
+            };
             figures
                 .iter()
                 .find(|f| f.system == "2d" && f.scheduler == s && f.n == n && f.phi == 0.6)
@@ -607,14 +619,14 @@ fn targets(md: &mut String, figures: &[Figure]) {
     }
     let largest = figures
         .iter()
-        .filter(|f| f.system == "2d" && (f.scheduler == "queue" || f.scheduler == "calendar"))
+        .filter(|f| f.system == "2d" && ONE_EVENT.contains(&f.scheduler.as_str()))
         .map(|f| f.n)
         .max()
         .unwrap_or(0);
     let worst = figures
         .iter()
         .filter(|f| f.system == "2d" && f.n == largest)
-        .filter(|f| f.scheduler == "queue" || f.scheduler == "calendar")
+        .filter(|f| ONE_EVENT.contains(&f.scheduler.as_str()))
         .map(|f| f.bytes_per_particle)
         .fold(0.0, f64::max);
     if largest > 0 {

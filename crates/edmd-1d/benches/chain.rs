@@ -7,7 +7,8 @@
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use edmd_1d::Scene;
 use edmd_core::{
-    AllPairs, CalendarQueue, EarliestEventQueue, Elastic, EventHeap, Scheduler, Simulation, Stop,
+    AllPairs, CalendarQueue, EarliestEventQueue, Elastic, EventHeap, LadderQueue, Scheduler,
+    Simulation, Stop,
 };
 use std::time::Duration;
 
@@ -59,6 +60,7 @@ fn elastic_chain(c: &mut Criterion) {
         1_000_000,
     );
     group(c, "elastic_chain_calendar", CalendarQueue::new, 1_000_000);
+    group(c, "elastic_chain_ladder", LadderQueue::new, 1_000_000);
     let mut g = c.benchmark_group("elastic_chain_all_pairs");
     g.sample_size(10)
         .warm_up_time(Duration::from_millis(300))

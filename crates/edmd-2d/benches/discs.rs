@@ -15,8 +15,8 @@ use criterion::{criterion_main, BatchSize, Criterion, SamplingMode, Throughput};
 use edmd_2d::generate::{hexagonal_fluid, shuffled};
 use edmd_2d::Discs;
 use edmd_core::{
-    AllPairs, CalendarQueue, EarliestEventQueue, Elastic, EventHeap, Model, Scheduler, Simulation,
-    Stop,
+    AllPairs, CalendarQueue, EarliestEventQueue, Elastic, EventHeap, LadderQueue, Model, Scheduler,
+    Simulation, Stop,
 };
 use std::time::{Duration, Instant};
 
@@ -99,6 +99,7 @@ fn bench(c: &mut Criterion) {
         let model = fluid(n, phi, eq);
         let model = measure(&mut group, model, EarliestEventQueue::new(), phi);
         let model = measure(&mut group, model, CalendarQueue::new(), phi);
+        let model = measure(&mut group, model, LadderQueue::new(), phi);
         if n == 10_000 {
             measure(&mut group, model, EventHeap::new(), phi);
         }

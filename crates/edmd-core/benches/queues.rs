@@ -11,8 +11,8 @@
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use edmd_core::{
-    CalendarQueue, EarliestEventQueue, Event, EventHeap, Model, Observer, Outcome, Scheduler,
-    Simulation, Stop,
+    CalendarQueue, EarliestEventQueue, Event, EventHeap, LadderQueue, Model, Observer, Outcome,
+    Scheduler, Simulation, Stop,
 };
 use std::time::Duration;
 
@@ -109,6 +109,7 @@ fn group<S: Scheduler<Hold>>(c: &mut Criterion, name: &str, make: fn() -> S) {
 fn queues(c: &mut Criterion) {
     group(c, "earliest_event_queue", EarliestEventQueue::new);
     group(c, "calendar", CalendarQueue::new);
+    group(c, "ladder", LadderQueue::new);
     group(c, "event_heap", EventHeap::new);
 }
 
