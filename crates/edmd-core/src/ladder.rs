@@ -26,9 +26,11 @@ use crate::scheduler::{earliest, Scheduler};
 
 /// Particles from which [`crate::scene::SchedulerKind::Auto`] takes the ladder queue instead of
 /// the calendar. Alternating runs (`xtask bench --one SYS SCHED N …`, docs/performance.md,
-/// eighteenth round), ladder against calendar: 1D chains 1.10 at 10⁴ and 2·10⁴ beads, 1.0 at
-/// 5·10⁴, 0.88 at 10⁵, 0.65–0.69 at 10⁶; discs at φ = 0.6 1.02–1.04 at 10⁴, 1.0 at 2·10⁴,
-/// 0.91–0.94 at 5·10⁴, 0.84–0.89 at 10⁵, 0.87–0.90 at 10⁶.
+/// eighteenth round), the ladder's fastest run over the calendar's: rod chains 1.10–1.11 at
+/// 10⁴ and 2·10⁴ rods, 1.07 at 5·10⁴, 0.88–1.12 at 10⁵, 0.77 at 2·10⁵, 0.69–0.72 at 5·10⁵ and
+/// 10⁶; discs at φ = 0.6 1.02–1.04 at 10⁴, 1.03 at 2·10⁴, 0.87–0.91 at 5·10⁴, 0.89–0.94 at
+/// 10⁵, 0.90–0.92 at 10⁶. One threshold for both engines: between 5·10⁴ and 10⁵ rods the
+/// calendar would be up to ~10 % faster on a quiet machine.
 pub const LADDER_FROM: usize = 50_000;
 
 /// Buckets an epoch is cut into, as a power of two.
