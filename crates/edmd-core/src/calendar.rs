@@ -11,7 +11,7 @@
 
 use crate::event::{Event, EventKind};
 use crate::model::{Model, Outcome};
-use crate::scheduler::{earliest, Scheduler};
+use crate::scheduler::{earliest, replace_entries, EntryPerParticle, Scheduler};
 
 const NONE: u32 = u32::MAX;
 
@@ -50,7 +50,7 @@ struct Node {
 }
 
 /// A particle's entry without its particle and kind: the part of an [`Event`] that the
-/// one-entry-per-particle queues keep in their records (16 bytes).
+/// one-entry-per-particle queues keep in their records (24 bytes).
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Entry {
     /// The entry's time (∞: no entry).
@@ -514,6 +514,13 @@ enum ListHead {
     Overflow,
 }
 
+impl EntryPerParticle for CalendarQueue {
+    #[inline(always)]
+    fn replace(&mut self, p: usize, e: Event) {
+        self.set(p, e);
+    }
+}
+
 impl<M: Model> Scheduler<M> for CalendarQueue {
     fn rebuild(&mut self, model: &M) {
         let n = model.len();
@@ -572,24 +579,7 @@ impl<M: Model> Scheduler<M> for CalendarQueue {
 
     #[inline]
     fn update(&mut self, model: &M, outcome: Outcome) {
-        match outcome {
-            Outcome::One(i) => {
-                let e = earliest(model, i);
-                self.set(i, e);
-            }
-            Outcome::Regrouped(i) => {
-                let e = model.earliest_regrouped(i);
-                self.set(i, e);
-            }
-            Outcome::Two(i, j) => {
-                // Both predictions first (they do not read the queue), so that the two moves
-                // that follow have their buckets' heads on the way.
-                let ei = model.earliest_after(i, j);
-                let ej = model.earliest_after(j, i);
-                self.set(i, ei);
-                self.set(j, ej);
-            }
-        }
+        replace_entries(self, model, outcome);
     }
 
     fn pending(&self) -> usize {

@@ -22,7 +22,7 @@
 use crate::calendar::{front_width, Entry};
 use crate::event::{Event, EventKind};
 use crate::model::{Model, Outcome};
-use crate::scheduler::{earliest, Scheduler};
+use crate::scheduler::{earliest, replace_entries, EntryPerParticle, Scheduler};
 
 /// Particles from which [`crate::scene::SchedulerKind::Auto`] takes the ladder queue instead of
 /// the calendar. Alternating runs (`xtask bench --one SYS SCHED N …`, docs/performance.md,
@@ -331,6 +331,13 @@ impl LadderQueue {
     }
 }
 
+impl EntryPerParticle for LadderQueue {
+    #[inline(always)]
+    fn replace(&mut self, p: usize, e: Event) {
+        self.set(p, e);
+    }
+}
+
 impl<M: Model> Scheduler<M> for LadderQueue {
     fn rebuild(&mut self, model: &M) {
         let n = model.len();
@@ -394,22 +401,7 @@ impl<M: Model> Scheduler<M> for LadderQueue {
 
     #[inline]
     fn update(&mut self, model: &M, outcome: Outcome) {
-        match outcome {
-            Outcome::One(i) => {
-                let e = earliest(model, i);
-                self.set(i, e);
-            }
-            Outcome::Regrouped(i) => {
-                let e = model.earliest_regrouped(i);
-                self.set(i, e);
-            }
-            Outcome::Two(i, j) => {
-                let ei = model.earliest_after(i, j);
-                let ej = model.earliest_after(j, i);
-                self.set(i, ei);
-                self.set(j, ej);
-            }
-        }
+        replace_entries(self, model, outcome);
     }
 
     fn pending(&self) -> usize {

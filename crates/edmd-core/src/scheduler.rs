@@ -172,6 +172,42 @@ pub(crate) fn earliest<M: Model>(model: &M, p: usize) -> Event {
     model.earliest(p)
 }
 
+/// A scheduler that keeps one entry per particle, its earliest event, and replaces it whole:
+/// the earliest-event queue, the calendar and the ladder.
+pub(crate) trait EntryPerParticle {
+    /// Replaces particle `p`'s entry with `e`.
+    fn replace(&mut self, p: usize, e: Event);
+}
+
+/// [`Scheduler::update`] of the [`EntryPerParticle`] queues: the earliest events of the
+/// particles an event changed replace their entries. For a pair both predictions come first
+/// (they do not read the queue), so that the two moves that follow have their buckets' heads
+/// on the way.
+#[inline(always)]
+pub(crate) fn replace_entries<M: Model, Q: EntryPerParticle>(
+    queue: &mut Q,
+    model: &M,
+    outcome: Outcome,
+) {
+    match outcome {
+        Outcome::One(i) => queue.replace(i, earliest(model, i)),
+        Outcome::Regrouped(i) => queue.replace(i, model.earliest_regrouped(i)),
+        Outcome::Two(i, j) => {
+            let ei = model.earliest_after(i, j);
+            let ej = model.earliest_after(j, i);
+            queue.replace(i, ei);
+            queue.replace(j, ej);
+        }
+    }
+}
+
+impl EntryPerParticle for EarliestEventQueue {
+    #[inline(always)]
+    fn replace(&mut self, p: usize, e: Event) {
+        self.set(p, e);
+    }
+}
+
 const ARITY: usize = 4;
 
 impl EarliestEventQueue {
@@ -294,19 +330,7 @@ impl<M: Model> Scheduler<M> for EarliestEventQueue {
 
     #[inline]
     fn update(&mut self, model: &M, outcome: Outcome) {
-        match outcome {
-            Outcome::One(i) => self.refresh(model, i),
-            Outcome::Regrouped(i) => {
-                let e = model.earliest_regrouped(i);
-                self.set(i, e);
-            }
-            Outcome::Two(i, j) => {
-                let ei = model.earliest_after(i, j);
-                let ej = model.earliest_after(j, i);
-                self.set(i, ei);
-                self.set(j, ej);
-            }
-        }
+        replace_entries(self, model, outcome);
     }
 
     fn pending(&self) -> usize {
