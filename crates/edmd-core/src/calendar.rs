@@ -11,7 +11,9 @@
 
 use crate::event::{Event, EventKind};
 use crate::model::{Model, Outcome};
-use crate::scheduler::{earliest, replace_entries, EntryPerParticle, Scheduler};
+use crate::scheduler::{
+    earlier, earliest, next_entry, replace_entries, EntryPerParticle, Scheduler,
+};
 
 const NONE: u32 = u32::MAX;
 
@@ -133,13 +135,7 @@ impl CalendarQueue {
 
     #[inline]
     fn index_of(&self, t: f64) -> u64 {
-        let x = (t - self.base) * self.inv_width;
-        // Rust's float-to-integer conversion saturates (and takes NaN to 0): converted through
-        // i64 (one instruction and its saturation checks on x86-64; a u64 conversion is a
-        // branchy sequence), times before the base go to bucket 0 and indices from 2⁶³ up
-        // are all "very far", which keeps the order, as every such entry waits in the
-        // overflow list anyway.
-        (x as i64).max(0) as u64
+        bucket_index(t, self.base, self.inv_width)
     }
 
     // ---- intrusive lists (ring buckets and the overflow) ----
@@ -205,13 +201,7 @@ impl CalendarQueue {
             self.nodes[a as usize].entry.time,
             self.nodes[b as usize].entry.time,
         );
-        if ta < tb {
-            true
-        } else if ta > tb {
-            false
-        } else {
-            self.entry(a) < self.entry(b)
-        }
+        earlier(ta, tb, || self.entry(a) < self.entry(b))
     }
 
     #[inline]
@@ -481,6 +471,17 @@ impl CalendarQueue {
     }
 }
 
+/// The bucket of time `t` for buckets of width `1 / inv_width` from `base`. Rust's
+/// float-to-integer conversion saturates (and takes NaN to 0): converted through i64 (one
+/// instruction and its saturation checks on x86-64; a u64 conversion is a branchy sequence),
+/// times before the base go to bucket 0 and indices from 2⁶³ up are all "very far", which keeps
+/// the order, as every such entry waits beyond the ring anyway.
+#[inline(always)]
+pub(crate) fn bucket_index(t: f64, base: f64, inv_width: f64) -> u64 {
+    let x = (t - base) * inv_width;
+    (x as i64).max(0) as u64
+}
+
 /// The earliest finite time among `times` and the bucket width that puts about one entry a
 /// bucket at the front of the queue, where the entries are taken: the front quarter of the
 /// mean look-ahead from the earliest time over the entries due within it (at least the
@@ -518,6 +519,20 @@ impl EntryPerParticle for CalendarQueue {
     #[inline(always)]
     fn replace(&mut self, p: usize, e: Event) {
         self.set(p, e);
+    }
+
+    #[inline(always)]
+    fn first(&mut self) -> Option<(usize, Event)> {
+        if !self.advance() {
+            return None;
+        }
+        let p = self.current[0];
+        Some((p as usize, self.entry(p)))
+    }
+
+    #[inline(always)]
+    fn look_ahead<M: Model>(&self, model: &M) {
+        CalendarQueue::look_ahead(self, model);
     }
 }
 
@@ -561,20 +576,7 @@ impl<M: Model> Scheduler<M> for CalendarQueue {
 
     #[inline]
     fn next(&mut self, model: &M, horizon: f64) -> Option<Event> {
-        loop {
-            if !self.advance() {
-                return None;
-            }
-            let p = self.current[0] as usize;
-            let e = self.entry(p as u32);
-            if !model.is_current(&e) {
-                let fresh = earliest(model, p);
-                self.set(p, fresh);
-                continue;
-            }
-            self.look_ahead(model);
-            return (e.time <= horizon).then_some(e);
-        }
+        next_entry(self, model, horizon)
     }
 
     #[inline]

@@ -19,10 +19,12 @@
 //! does a little more work a move, and its tickets take ~20 B a particle more):
 //! [`LADDER_FROM`] says where the default switches.
 
-use crate::calendar::{front_width, Entry};
+use crate::calendar::{bucket_index, front_width, Entry};
 use crate::event::{Event, EventKind};
 use crate::model::{Model, Outcome};
-use crate::scheduler::{earliest, replace_entries, EntryPerParticle, Scheduler};
+use crate::scheduler::{
+    earlier, earliest, next_entry, replace_entries, EntryPerParticle, Scheduler,
+};
 
 /// Particles from which [`crate::scene::SchedulerKind::Auto`] takes the ladder queue instead of
 /// the calendar. Alternating runs (`xtask bench --one SYS SCHED N …`, docs/performance.md,
@@ -88,9 +90,7 @@ impl LadderQueue {
 
     #[inline]
     fn index_of(&self, t: f64) -> u64 {
-        // As the calendar's: saturating, times before the base in bucket 0.
-        let x = (t - self.base) * self.inv_width;
-        (x as i64).max(0) as u64
+        bucket_index(t, self.base, self.inv_width)
     }
 
     #[inline]
@@ -106,13 +106,7 @@ impl LadderQueue {
             self.records[a as usize].entry.time,
             self.records[b as usize].entry.time,
         );
-        if ta < tb {
-            true
-        } else if ta > tb {
-            false
-        } else {
-            self.entry(a) < self.entry(b)
-        }
+        earlier(ta, tb, || self.entry(a) < self.entry(b))
     }
 
     /// Puts `p` into the current bucket, in order.
@@ -336,6 +330,20 @@ impl EntryPerParticle for LadderQueue {
     fn replace(&mut self, p: usize, e: Event) {
         self.set(p, e);
     }
+
+    #[inline(always)]
+    fn first(&mut self) -> Option<(usize, Event)> {
+        if !self.advance() {
+            return None;
+        }
+        let p = self.now[self.now.len() - 1];
+        Some((p as usize, self.entry(p)))
+    }
+
+    #[inline(always)]
+    fn look_ahead<M: Model>(&self, model: &M) {
+        LadderQueue::look_ahead(self, model);
+    }
 }
 
 impl<M: Model> Scheduler<M> for LadderQueue {
@@ -383,20 +391,7 @@ impl<M: Model> Scheduler<M> for LadderQueue {
 
     #[inline]
     fn next(&mut self, model: &M, horizon: f64) -> Option<Event> {
-        loop {
-            if !self.advance() {
-                return None;
-            }
-            let p = self.now[self.now.len() - 1];
-            let e = self.entry(p);
-            if !model.is_current(&e) {
-                let fresh = earliest(model, p as usize);
-                self.set(p as usize, fresh);
-                continue;
-            }
-            self.look_ahead(model);
-            return (e.time <= horizon).then_some(e);
-        }
+        next_entry(self, model, horizon)
     }
 
     #[inline]

@@ -177,6 +177,44 @@ pub(crate) fn earliest<M: Model>(model: &M, p: usize) -> Event {
 pub(crate) trait EntryPerParticle {
     /// Replaces particle `p`'s entry with `e`.
     fn replace(&mut self, p: usize, e: Event);
+    /// The particle whose entry comes first, and the entry; `None` when no entry is left.
+    fn first(&mut self) -> Option<(usize, Event)>;
+    /// Tells the model which entries probably come after the first (none by default).
+    fn look_ahead<M: Model>(&self, _model: &M) {}
+}
+
+/// [`Scheduler::next`] of the [`EntryPerParticle`] queues: the first entry, unless it went
+/// stale (a participant's counter moved since), in which case its owner's earliest event
+/// replaces it and the queue is asked again. The entry stays until `update` predicts its
+/// participants (the owner is one).
+#[inline(always)]
+pub(crate) fn next_entry<M: Model, Q: EntryPerParticle>(
+    queue: &mut Q,
+    model: &M,
+    horizon: f64,
+) -> Option<Event> {
+    loop {
+        let (p, e) = queue.first()?;
+        if !model.is_current(&e) {
+            queue.replace(p, earliest(model, p));
+            continue;
+        }
+        queue.look_ahead(model);
+        return (e.time <= horizon).then_some(e);
+    }
+}
+
+/// Whether an entry of time `ta` comes before one of time `tb` in the event order: the times
+/// decide but for an exact tie (or a NaN), which `tie`, the whole events compared, settles.
+#[inline(always)]
+pub(crate) fn earlier(ta: f64, tb: f64, tie: impl FnOnce() -> bool) -> bool {
+    if ta < tb {
+        true
+    } else if ta > tb {
+        false
+    } else {
+        tie()
+    }
 }
 
 /// [`Scheduler::update`] of the [`EntryPerParticle`] queues: the earliest events of the
@@ -205,6 +243,13 @@ impl EntryPerParticle for EarliestEventQueue {
     #[inline(always)]
     fn replace(&mut self, p: usize, e: Event) {
         self.set(p, e);
+    }
+
+    #[inline(always)]
+    fn first(&mut self) -> Option<(usize, Event)> {
+        let p = self.heap.first()?.p as usize;
+        let e = self.entry[p];
+        (e.time != f64::INFINITY).then_some((p, e))
     }
 }
 
@@ -283,12 +328,6 @@ impl EarliestEventQueue {
             self.sift_down(k);
         }
     }
-
-    #[inline]
-    fn refresh<M: Model>(&mut self, model: &M, p: usize) {
-        let e = earliest(model, p);
-        self.set(p, e);
-    }
 }
 
 impl<M: Model> Scheduler<M> for EarliestEventQueue {
@@ -313,19 +352,7 @@ impl<M: Model> Scheduler<M> for EarliestEventQueue {
 
     #[inline]
     fn next(&mut self, model: &M, horizon: f64) -> Option<Event> {
-        loop {
-            let p = self.heap.first()?.p as usize;
-            let e = self.entry[p];
-            if e.time == f64::INFINITY {
-                return None;
-            }
-            if !model.is_current(&e) {
-                self.refresh(model, p);
-                continue;
-            }
-            // The entry stays until `update` predicts its participants (the owner is one).
-            return (e.time <= horizon).then_some(e);
-        }
+        next_entry(self, model, horizon)
     }
 
     #[inline]
