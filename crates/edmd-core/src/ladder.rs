@@ -15,9 +15,8 @@
 //! event order, so events leave in exactly the order of [`crate::Event`]: bit-identical to the
 //! other schedulers'.
 //!
-//! Faster than the calendar once the particles outgrow the cache, slower while they fit (it
-//! does a little more work a move, and its tickets take ~20 B a particle more):
-//! [`LADDER_FROM`] says where the default switches.
+//! Faster than the calendar once the particles outgrow the cache, 2–11 % slower while they fit
+//! (for about the same instructions): [`LADDER_FROM`] says where the default switches.
 
 use crate::calendar::{bucket_index, front_width, Entry};
 use crate::event::{Event, EventKind};
@@ -110,7 +109,7 @@ impl LadderQueue {
     }
 
     /// Puts `p` into the current bucket, in order.
-    #[inline]
+    #[inline(always)]
     fn push_now(&mut self, p: u32) {
         let mut k = self.now.len();
         self.now.push(p);
