@@ -8,8 +8,8 @@
 
 use edmd_1d::{Chain, End, Ends};
 use edmd_core::{
-    CalendarQueue, Constant, EarliestEventQueue, Elastic, Limits, Model, Restitution, Scheduler,
-    Simulation, Stop, Tally,
+    CalendarQueue, Constant, EarliestEventQueue, Elastic, LadderQueue, Limits, Model, Restitution,
+    Scheduler, Simulation, Stop, Tally,
 };
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
@@ -75,7 +75,7 @@ fn discs_scene(json: &str) -> edmd_2d::Prepared {
 }
 
 #[test]
-fn a_dense_periodic_disc_fluid_runs_without_allocating_under_both_queues() {
+fn a_dense_periodic_disc_fluid_runs_without_allocating_under_every_queue() {
     let p = discs_scene(
         r#"{"dimension": 2, "box": {"size": [80, 80], "x": "periodic", "y": "periodic"},
             "radius": 1,
@@ -93,6 +93,12 @@ fn a_dense_periodic_disc_fluid_runs_without_allocating_under_both_queues() {
     let (n, done) = allocations_in_run(&mut sim, 5_000, 30_000);
     assert_eq!(done, 35_000);
     assert_eq!(n, 0, "calendar queue: {n} allocations in 30 000 collisions");
+
+    let mut sim = Simulation::new(discs.clone(), LadderQueue::new(), Tally::new(k0, 4), 0.0)
+        .with_rebase_every(5_000);
+    let (n, done) = allocations_in_run(&mut sim, 5_000, 30_000);
+    assert_eq!(done, 35_000);
+    assert_eq!(n, 0, "ladder queue: {n} allocations in 30 000 collisions");
 
     let mut sim = Simulation::new(discs, EarliestEventQueue::new(), Tally::new(k0, 4), 0.0)
         .with_rebase_every(5_000);
@@ -144,9 +150,17 @@ fn an_elastic_rod_chain_in_a_box_runs_without_allocating() {
     };
     let chain = Chain::new(&x, &v, 0.25, 1.0, 4.0 * n as f64, walls, Elastic);
     let k0 = chain.kinetic_energy();
-    let mut sim = Simulation::new(chain, CalendarQueue::new(), Tally::new(k0, 2), 0.0)
+    let mut sim = Simulation::new(chain.clone(), CalendarQueue::new(), Tally::new(k0, 2), 0.0)
         .with_rebase_every(20_000);
     let (a, done) = allocations_in_run(&mut sim, 20_000, 100_000);
     assert_eq!(done, 120_000);
-    assert_eq!(a, 0, "{a} allocations in 100 000 collisions");
+    assert_eq!(
+        a, 0,
+        "calendar queue: {a} allocations in 100 000 collisions"
+    );
+    let mut sim = Simulation::new(chain, LadderQueue::new(), Tally::new(k0, 2), 0.0)
+        .with_rebase_every(20_000);
+    let (a, done) = allocations_in_run(&mut sim, 20_000, 100_000);
+    assert_eq!(done, 120_000);
+    assert_eq!(a, 0, "ladder queue: {a} allocations in 100 000 collisions");
 }

@@ -39,6 +39,19 @@ const EPOCH_BITS: u32 = 10;
 /// Buckets an epoch.
 pub const EPOCH: usize = 1 << EPOCH_BITS;
 const IN_EPOCH: u64 = EPOCH as u64 - 1;
+/// Tickets a bucket has room for from the start (see [`LadderQueue`]'s rebuild).
+const BUCKET_ROOM: usize = 32;
+/// Tickets an epoch's log has room for from the start.
+const LOG_ROOM: usize = 5 * EPOCH / 2;
+/// Entries the current bucket's list has room for from the start.
+const NOW_ROOM: usize = 1024;
+
+/// Room for the far log of `n` particles: its limit before it is thinned is at most 2N (one
+/// ticket a particle after thinning, twice that until the next), and one ticket past the limit
+/// is written before the check.
+fn far_room(n: usize) -> usize {
+    2 * n.max(1024) + 1
+}
 
 /// A particle's entry.
 #[derive(Debug, Clone, Copy)]
@@ -73,6 +86,8 @@ pub struct LadderQueue {
     far: Vec<Ticket>,
     far_min: u64,
     far_limit: usize,
+    /// An empty log that a drain of the far log refills (no allocation in the event loop).
+    far_spare: Vec<Ticket>,
     /// The current bucket's live entries, latest first (the next one is last).
     now: Vec<u32>,
     base: f64,
@@ -276,16 +291,15 @@ impl LadderQueue {
         self.logs[slot] = log;
         if self.far_min <= epoch {
             self.far_min = u64::MAX;
+            // The tickets that stay far go to the spare log, whose allocation is kept.
             let mut far = std::mem::take(&mut self.far);
+            std::mem::swap(&mut self.far, &mut self.far_spare);
             for t in far.drain(..) {
                 if let Some(k) = self.far_bucket(&t) {
                     self.file(t.p, k);
                 }
             }
-            // Keep the allocation when nothing went back to the far log.
-            if self.far.is_empty() {
-                self.far = far;
-            }
+            self.far_spare = far;
         }
     }
 
@@ -366,18 +380,33 @@ impl<M: Model> Scheduler<M> for LadderQueue {
         self.bucket = 0;
         // The ring of logs spans about 2N buckets, as the calendar's ring.
         let logs = (2 * n).div_ceil(EPOCH).next_power_of_two().max(2);
+        // Room up front for what the vectors hold at their fullest, so that the event loop does
+        // not grow them (which a rebuild, at every time-origin move, does not undo): a bucket
+        // held at most 16 tickets, an epoch's log when dealt out at most 1.9 × EPOCH, the far
+        // log 65 % of N (`bench --one`, 10⁵ rods and 10⁵ discs at φ = 0.6). Room that is not
+        // written is not resident.
         self.buckets.resize_with(EPOCH, Vec::new);
-        self.buckets.iter_mut().for_each(Vec::clear);
+        for b in &mut self.buckets {
+            b.clear();
+            b.reserve(BUCKET_ROOM);
+        }
         self.logs.resize_with(logs, Vec::new);
         self.logs.truncate(logs);
-        self.logs.iter_mut().for_each(Vec::clear);
+        for log in &mut self.logs {
+            log.clear();
+            log.reserve(LOG_ROOM);
+        }
+        self.far_spare.clear();
+        self.far_spare.reserve(far_room(n));
         self.log_mask = logs as u64 - 1;
         self.in_buckets = 0;
         self.in_logs = 0;
         self.far.clear();
+        self.far.reserve(far_room(n));
         self.far_min = u64::MAX;
         self.far_limit = n.max(1024);
         self.now.clear();
+        self.now.reserve(NOW_ROOM.min(n));
         self.ahead = model.look_ahead();
         for p in 0..n {
             let t = self.records[p].entry.time;
