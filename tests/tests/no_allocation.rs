@@ -70,6 +70,25 @@ fn allocations_in_run<M: Model, S: Scheduler<M>>(
     (allocations() - before, sim.counts().collisions())
 }
 
+/// Runs `model` (with `walls` walls to tally) under `scheduler`, moving the time origin every
+/// `rebase` events, and asserts that the `timed` collisions after `warm` ones allocate nothing.
+fn assert_no_allocations<M: Model, S: Scheduler<M>>(
+    model: M,
+    scheduler: S,
+    walls: usize,
+    rebase: u64,
+    warm: u64,
+    timed: u64,
+) {
+    let k0 = model.kinetic_energy();
+    let name = scheduler.name();
+    let mut sim =
+        Simulation::new(model, scheduler, Tally::new(k0, walls), 0.0).with_rebase_every(rebase);
+    let (n, done) = allocations_in_run(&mut sim, warm, timed);
+    assert_eq!(done, warm + timed);
+    assert_eq!(n, 0, "{name}: {n} allocations in {timed} collisions");
+}
+
 fn discs_scene(json: &str) -> edmd_2d::Prepared {
     edmd_2d::Scene::parse(json).unwrap().prepare().unwrap()
 }
@@ -85,29 +104,11 @@ fn a_dense_periodic_disc_fluid_runs_without_allocating_under_every_queue() {
     // Stored in cell order at every rebase (the default from 2·10⁴ discs up): the renumbering
     // works in place too.
     let discs = p.discs(Elastic).unwrap().with_renumbering(true);
-    let k0 = discs.kinetic_energy();
     // Rebases every 5 000 events, so that the timed stretch moves the time origin several
     // times (the default is every 2²⁰ events at this size).
-    let mut sim = Simulation::new(discs.clone(), CalendarQueue::new(), Tally::new(k0, 4), 0.0)
-        .with_rebase_every(5_000);
-    let (n, done) = allocations_in_run(&mut sim, 5_000, 30_000);
-    assert_eq!(done, 35_000);
-    assert_eq!(n, 0, "calendar queue: {n} allocations in 30 000 collisions");
-
-    let mut sim = Simulation::new(discs.clone(), LadderQueue::new(), Tally::new(k0, 4), 0.0)
-        .with_rebase_every(5_000);
-    let (n, done) = allocations_in_run(&mut sim, 5_000, 30_000);
-    assert_eq!(done, 35_000);
-    assert_eq!(n, 0, "ladder queue: {n} allocations in 30 000 collisions");
-
-    let mut sim = Simulation::new(discs, EarliestEventQueue::new(), Tally::new(k0, 4), 0.0)
-        .with_rebase_every(5_000);
-    let (n, done) = allocations_in_run(&mut sim, 5_000, 30_000);
-    assert_eq!(done, 35_000);
-    assert_eq!(
-        n, 0,
-        "earliest-event queue: {n} allocations in 30 000 collisions"
-    );
+    assert_no_allocations(discs.clone(), CalendarQueue::new(), 4, 5_000, 5_000, 30_000);
+    assert_no_allocations(discs.clone(), LadderQueue::new(), 4, 5_000, 5_000, 30_000);
+    assert_no_allocations(discs, EarliestEventQueue::new(), 4, 5_000, 5_000, 30_000);
 }
 
 #[test]
@@ -149,18 +150,13 @@ fn an_elastic_rod_chain_in_a_box_runs_without_allocating() {
         right: End::Wall,
     };
     let chain = Chain::new(&x, &v, 0.25, 1.0, 4.0 * n as f64, walls, Elastic);
-    let k0 = chain.kinetic_energy();
-    let mut sim = Simulation::new(chain.clone(), CalendarQueue::new(), Tally::new(k0, 2), 0.0)
-        .with_rebase_every(20_000);
-    let (a, done) = allocations_in_run(&mut sim, 20_000, 100_000);
-    assert_eq!(done, 120_000);
-    assert_eq!(
-        a, 0,
-        "calendar queue: {a} allocations in 100 000 collisions"
+    assert_no_allocations(
+        chain.clone(),
+        CalendarQueue::new(),
+        2,
+        20_000,
+        20_000,
+        100_000,
     );
-    let mut sim = Simulation::new(chain, LadderQueue::new(), Tally::new(k0, 2), 0.0)
-        .with_rebase_every(20_000);
-    let (a, done) = allocations_in_run(&mut sim, 20_000, 100_000);
-    assert_eq!(done, 120_000);
-    assert_eq!(a, 0, "ladder queue: {a} allocations in 100 000 collisions");
+    assert_no_allocations(chain, LadderQueue::new(), 2, 20_000, 20_000, 100_000);
 }
