@@ -48,11 +48,17 @@ struct Node {
     /// The previous entry of its list, or its position in the current bucket's heap (an entry
     /// is in one or the other).
     prev: u32,
-    place: Place,
 }
 
+// Half a cache line: the entry's place sits in the entry's own last word
+// ([`Entry::place`]), which would be padding otherwise; as a field of the node's it made the
+// node 36 bytes, padded to 64: twice the memory and twice the cache (the eighteenth round's
+// shared entry did that unnoticed: 199 B a disc at 10⁶ discs instead of 166).
+const _: () = assert!(std::mem::size_of::<Node>() == 32);
+
 /// A particle's entry without its particle and kind: the part of an [`Event`] that the
-/// one-entry-per-particle queues keep in their records (24 bytes).
+/// one-entry-per-particle queues keep in their records (24 bytes, one word of them the
+/// queue's own).
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Entry {
     /// The entry's time (∞: no entry).
@@ -62,13 +68,16 @@ pub(crate) struct Entry {
     /// The event's counters, as it has them.
     count_i: u32,
     count_j: u32,
+    /// Where the queue that holds the entry keeps it, in that queue's own terms (the
+    /// calendar's [`Place`]; unused by the others): the word the time's alignment would
+    /// leave as padding. [`Entry::store`] leaves it as it is.
+    pub(crate) place: u32,
 }
 
 const EMPTY_NODE: Node = Node {
     entry: Entry::EMPTY,
     next: NONE,
     prev: NONE,
-    place: NOWHERE,
 };
 
 impl Entry {
@@ -78,6 +87,7 @@ impl Entry {
         other: NONE,
         count_i: 0,
         count_j: 0,
+        place: NOWHERE,
     };
 
     /// Particle `p`'s entry `e` (one of `p`'s events, or [`Event::NEVER`]).
@@ -291,7 +301,7 @@ impl CalendarQueue {
     // ---- placing entries ----
 
     fn detach(&mut self, p: u32) {
-        match self.nodes[p as usize].place {
+        match self.nodes[p as usize].entry.place {
             NOWHERE => {}
             CURRENT => self.heap_remove(p),
             OVERFLOW => self.unlink(ListHead::Overflow, p),
@@ -300,7 +310,7 @@ impl CalendarQueue {
                 self.in_ring -= 1;
             }
         }
-        self.nodes[p as usize].place = NOWHERE;
+        self.nodes[p as usize].entry.place = NOWHERE;
     }
 
     fn attach(&mut self, p: u32) {
@@ -311,20 +321,20 @@ impl CalendarQueue {
     /// [`CalendarQueue::attach`] with the bucket index of the entry's time already computed.
     fn attach_at(&mut self, p: u32, k: u64) {
         if self.nodes[p as usize].entry.time == f64::INFINITY {
-            self.nodes[p as usize].place = NOWHERE;
+            self.nodes[p as usize].entry.place = NOWHERE;
             return;
         }
         let k = k.max(self.bucket);
         if k == self.bucket {
-            self.nodes[p as usize].place = CURRENT;
+            self.nodes[p as usize].entry.place = CURRENT;
             self.heap_push(p);
         } else if k - self.bucket < self.heads.len() as u64 {
             let slot = (k & self.mask) as usize;
-            self.nodes[p as usize].place = slot as Place;
+            self.nodes[p as usize].entry.place = slot as Place;
             self.push_list(ListHead::Ring(slot), p);
             self.in_ring += 1;
         } else {
-            self.nodes[p as usize].place = OVERFLOW;
+            self.nodes[p as usize].entry.place = OVERFLOW;
             self.push_list(ListHead::Overflow, p);
             self.overflow_min = self.overflow_min.min(k);
         }
@@ -353,7 +363,7 @@ impl CalendarQueue {
         self.overflow_min = u64::MAX;
         while p != NONE {
             let n = self.nodes[p as usize].next;
-            self.nodes[p as usize].place = NOWHERE;
+            self.nodes[p as usize].entry.place = NOWHERE;
             self.attach(p);
             p = n;
         }
@@ -395,7 +405,7 @@ impl CalendarQueue {
             while p != NONE {
                 let n = self.nodes[p as usize].next;
                 self.in_ring -= 1;
-                self.nodes[p as usize].place = CURRENT;
+                self.nodes[p as usize].entry.place = CURRENT;
                 self.heap_push(p);
                 p = n;
             }

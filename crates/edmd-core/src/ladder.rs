@@ -63,6 +63,9 @@ struct Record {
     in_now: bool,
 }
 
+// One record a particle, in one half of a cache line.
+const _: () = assert!(std::mem::size_of::<Record>() == 32);
+
 /// A note that particle `p`'s entry was due in bucket `slot` of its epoch when it was filed
 /// (8 bytes; see [`LadderQueue::live`] for how an old ticket is told from a live one).
 #[derive(Debug, Clone, Copy)]
