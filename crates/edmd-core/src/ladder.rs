@@ -41,8 +41,8 @@ pub const EPOCH: usize = 1 << EPOCH_BITS;
 const IN_EPOCH: u64 = EPOCH as u64 - 1;
 /// Tickets a bucket has room for from the start (see [`LadderQueue`]'s rebuild).
 const BUCKET_ROOM: usize = 32;
-/// Tickets an epoch's log has room for from the start.
-const LOG_ROOM: usize = 5 * EPOCH / 2;
+/// Tickets a chunk of the logs' pool holds (2 KiB).
+const CHUNK: usize = 256;
 /// Entries the current bucket's list has room for from the start.
 const NOW_ROOM: usize = 1024;
 
@@ -51,6 +51,15 @@ const NOW_ROOM: usize = 1024;
 /// is written before the check.
 fn far_room(n: usize) -> usize {
     2 * n.max(1024) + 1
+}
+
+/// Chunks the logs' pool of `n` particles has room for from the start: tickets for 8N, over
+/// three times what the logs held at their fullest (`bench --one`: 1.83 N at 10⁶ discs, φ =
+/// 0.6, after 3·10⁶ collisions; 2.20 N at 10⁵ discs after 2·10⁶; 1.13–1.16 N in chains of 10⁵
+/// and 10⁶ rods), and a chunk for each log being filled. Room that is not written is not
+/// resident.
+fn pool_room(n: usize, logs: usize) -> usize {
+    (8 * n).div_ceil(CHUNK) + logs
 }
 
 /// A particle's entry.
@@ -74,6 +83,106 @@ struct Ticket {
     slot: u32,
 }
 
+const NONE: u32 = u32::MAX;
+
+/// One epoch's log: a list of chunks of the [`Pool`], filled in order.
+#[derive(Debug, Clone, Copy)]
+struct Log {
+    first: u32,
+    last: u32,
+    /// Tickets in the log (the last chunk holds the rest of `len / CHUNK` full ones).
+    len: u32,
+}
+
+const EMPTY_LOG: Log = Log {
+    first: NONE,
+    last: NONE,
+    len: 0,
+};
+
+/// The tickets of all logs, in chunks of [`CHUNK`] that a log takes as it fills and gives
+/// back when its epoch is dealt out. A log of its own vector each kept every log's vector at
+/// the most it ever held, and every log holds the most when its epoch is next: in a long run
+/// of 10⁶ discs the logs' vectors grew to 101 B a disc of room (peak RSS 225 B a disc in
+/// all, against the calendar's 166), where the pool's chunks at their most hold 15 B a disc
+/// (peak RSS 183–187 B; `xtask bench --one 2d ladder 1000000 0.6 3 K`, K = 2·10⁵, 2·10⁶).
+/// Its push costs ~9 instructions a collision more than a vector's and ran no slower.
+#[derive(Debug, Clone, Default)]
+struct Pool {
+    chunks: Vec<[Ticket; CHUNK]>,
+    /// Each chunk's successor in its log, or in the list of free chunks.
+    links: Vec<u32>,
+    free: u32,
+}
+
+impl Pool {
+    /// Every chunk free, with room for `room` chunks (not written until used).
+    fn reset(&mut self, room: usize) {
+        let n = self.chunks.len();
+        for (c, link) in self.links.iter_mut().enumerate() {
+            *link = if c + 1 < n { c as u32 + 1 } else { NONE };
+        }
+        self.free = if n > 0 { 0 } else { NONE };
+        self.chunks.reserve(room.saturating_sub(n));
+        self.links.reserve(room.saturating_sub(n));
+    }
+
+    /// A free chunk, the pool grown by one if none is left.
+    #[inline]
+    fn take(&mut self) -> u32 {
+        let c = self.free;
+        if c == NONE {
+            return self.grow();
+        }
+        self.free = self.links[c as usize];
+        self.links[c as usize] = NONE;
+        c
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn grow(&mut self) -> u32 {
+        self.chunks.push([Ticket { p: 0, slot: 0 }; CHUNK]);
+        self.links.push(NONE);
+        (self.chunks.len() - 1) as u32
+    }
+
+    /// Appends `t` to `log`.
+    #[inline(always)]
+    fn push(&mut self, log: &mut Log, t: Ticket) {
+        let at = log.len as usize % CHUNK;
+        if at == 0 {
+            let c = self.take();
+            if log.len == 0 {
+                log.first = c;
+            } else {
+                self.links[log.last as usize] = c;
+            }
+            log.last = c;
+        }
+        self.chunks[log.last as usize][at] = t;
+        log.len += 1;
+    }
+
+    /// Hands `f` the tickets of `log` in order, frees its chunks and empties it.
+    #[inline]
+    fn drain(&mut self, log: &mut Log, mut f: impl FnMut(Ticket)) {
+        let (mut c, mut left) = (log.first, log.len as usize);
+        while left > 0 {
+            let take = left.min(CHUNK);
+            for &t in &self.chunks[c as usize][..take] {
+                f(t);
+            }
+            left -= take;
+            let next = self.links[c as usize];
+            self.links[c as usize] = self.free;
+            self.free = c;
+            c = next;
+        }
+        *log = EMPTY_LOG;
+    }
+}
+
 /// The ladder queue; see the module docs.
 #[derive(Debug, Clone, Default)]
 pub struct LadderQueue {
@@ -82,7 +191,9 @@ pub struct LadderQueue {
     buckets: Vec<Vec<Ticket>>,
     in_buckets: usize,
     /// The next epochs' logs, a ring (epoch `e` in slot `e mod logs.len()`).
-    logs: Vec<Vec<Ticket>>,
+    logs: Vec<Log>,
+    /// The logs' tickets.
+    pool: Pool,
     log_mask: u64,
     in_logs: usize,
     /// Tickets past the ring's epochs, and the earliest epoch among them.
@@ -171,7 +282,7 @@ impl LadderQueue {
             self.in_buckets += 1;
         } else if epoch - current <= self.logs.len() as u64 {
             let slot = (epoch & self.log_mask) as usize;
-            self.logs[slot].push(t);
+            self.pool.push(&mut self.logs[slot], t);
             self.in_logs += 1;
         } else {
             self.far.push(t);
@@ -283,15 +394,13 @@ impl LadderQueue {
     fn enter(&mut self, epoch: u64) {
         self.bucket = epoch << EPOCH_BITS;
         let slot = (epoch & self.log_mask) as usize;
-        let mut log = std::mem::take(&mut self.logs[slot]);
         // Every ticket in the slot is of this epoch: the ring's slots hold one epoch each,
         // and a jump over epochs happens only when all logs are empty.
-        self.in_logs -= log.len();
-        self.in_buckets += log.len();
-        for t in log.drain(..) {
-            self.buckets[t.slot as usize].push(t);
-        }
-        self.logs[slot] = log;
+        let log = &mut self.logs[slot];
+        self.in_logs -= log.len as usize;
+        self.in_buckets += log.len as usize;
+        let buckets = &mut self.buckets;
+        self.pool.drain(log, |t| buckets[t.slot as usize].push(t));
         if self.far_min <= epoch {
             self.far_min = u64::MAX;
             // The tickets that stay far go to the spare log, whose allocation is kept.
@@ -385,20 +494,17 @@ impl<M: Model> Scheduler<M> for LadderQueue {
         let logs = (2 * n).div_ceil(EPOCH).next_power_of_two().max(2);
         // Room up front for what the vectors hold at their fullest, so that the event loop does
         // not grow them (which a rebuild, at every time-origin move, does not undo): a bucket
-        // held at most 16 tickets, an epoch's log when dealt out at most 1.9 × EPOCH, the far
-        // log 65 % of N (`bench --one`, 10⁵ rods and 10⁵ discs at φ = 0.6). Room that is not
-        // written is not resident.
+        // held at most 16 tickets, the far log 65 % of N (`bench --one`, 10⁵ rods and 10⁵
+        // discs at φ = 0.6), the logs' pool [`pool_room`]. Room that is not written is not
+        // resident.
         self.buckets.resize_with(EPOCH, Vec::new);
         for b in &mut self.buckets {
             b.clear();
             b.reserve(BUCKET_ROOM);
         }
-        self.logs.resize_with(logs, Vec::new);
-        self.logs.truncate(logs);
-        for log in &mut self.logs {
-            log.clear();
-            log.reserve(LOG_ROOM);
-        }
+        self.logs.clear();
+        self.logs.resize(logs, EMPTY_LOG);
+        self.pool.reset(pool_room(n, logs));
         self.far_spare.clear();
         self.far_spare.reserve(far_room(n));
         self.log_mask = logs as u64 - 1;
