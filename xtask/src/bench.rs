@@ -3,8 +3,9 @@
 //! Each measurement runs in a child process (this binary again, `bench --one …`), so that its
 //! peak resident memory (`VmHWM` from `/proc/self/status`) belongs to that run alone: bytes per
 //! particle are peak RSS / N, everything included (particles, cells, queue, the generator's
-//! scratch, the binary itself). The child builds an equilibrated fluid through the library,
-//! times a fixed number of collisions and prints one JSON line.
+//! scratch, the binary itself). The child builds a fluid through the library, equilibrates
+//! it under the scheduler it times, in the same simulation (so that one queue is resident, as
+//! in a run), times a fixed number of collisions and prints one JSON line.
 //!
 //! The full run writes `docs/performance.md` and `docs/figures/performance.svg`; `--quick`
 //! (smaller N, shorter runs, under a minute) writes them under `target/bench/` instead, so a
@@ -231,25 +232,32 @@ pub fn one(args: &[&str]) -> Result<bool, String> {
     };
     let num = |s: &str| s.parse::<f64>().map_err(|e| format!("{s}: {e}"));
     let (n, phi, eq, k) = (num(n)? as usize, num(phi)?, num(eq)? as u64, num(k)? as u64);
+    // Each figure equilibrates under the scheduler it times, in one simulation, as a run
+    // would: the state timed is the same under every scheduler (their sequences agree bit for
+    // bit), the queue timed is warm, its vectors at the high-water marks of a run, and the
+    // peak RSS holds that queue alone (not another one's freed blocks beside it). The
+    // all-pairs scan, too slow to melt a lattice, starts from the earliest-event queue's.
     let seconds = match *system {
         "2d" | "2d-shuffled" | "2d-shuffled-kept" => {
-            let model = fluid(n, phi, eq, system)?;
+            let model = fluid(n, phi, system)?;
+            let eq = eq * n as u64;
             match *scheduler {
-                "queue" => time(model, EarliestEventQueue::new(), k)?,
-                "calendar" => time(model, CalendarQueue::new(), k)?,
-                "ladder" => time(model, LadderQueue::new(), k)?,
-                "heap" => time(model, EventHeap::new(), k)?,
-                "all-pairs" => time(model, AllPairs, k)?,
+                "queue" => time(model, EarliestEventQueue::new(), eq, k)?,
+                "calendar" => time(model, CalendarQueue::new(), eq, k)?,
+                "ladder" => time(model, LadderQueue::new(), eq, k)?,
+                "heap" => time(model, EventHeap::new(), eq, k)?,
+                "all-pairs" => time(equilibrated(model, eq), AllPairs, 0, k)?,
                 s => return Err(format!("unknown scheduler {s}")),
             }
         }
         "1d" => {
-            let chain = chain(n, eq)?;
+            let chain = chain(n)?;
+            let eq = eq * n as u64;
             match *scheduler {
-                "queue" => time(chain, EarliestEventQueue::new(), k)?,
-                "calendar" => time(chain, CalendarQueue::new(), k)?,
-                "ladder" => time(chain, LadderQueue::new(), k)?,
-                "heap" => time(chain, EventHeap::new(), k)?,
+                "queue" => time(chain, EarliestEventQueue::new(), eq, k)?,
+                "calendar" => time(chain, CalendarQueue::new(), eq, k)?,
+                "ladder" => time(chain, LadderQueue::new(), eq, k)?,
+                "heap" => time(chain, EventHeap::new(), eq, k)?,
                 s => return Err(format!("unknown scheduler {s}")),
             }
         }
@@ -272,56 +280,71 @@ pub fn one(args: &[&str]) -> Result<bool, String> {
     Ok(true)
 }
 
-/// An equilibrated periodic hard-disc fluid (radius 1): hexagonal lattice, Maxwell–Boltzmann
-/// velocities, `eq` collisions per disc under the earliest-event queue to melt it, clocks rebased.
-/// `2d-shuffled` lists the discs in a random order first ([`shuffled`], seed 2), as a long run
-/// leaves them, and keeps the default renumbering; `2d-shuffled-kept` also turns it off.
-fn fluid(n: usize, phi: f64, eq: u64, store: &str) -> Result<Discs<Elastic>, String> {
+/// A periodic hard-disc fluid (radius 1) to melt: hexagonal lattice, Maxwell–Boltzmann
+/// velocities. `2d-shuffled` lists the discs in a random order first ([`shuffled`], seed 2), as
+/// a long run leaves them, and keeps the default renumbering; `2d-shuffled-kept` also turns it
+/// off.
+fn fluid(n: usize, phi: f64, store: &str) -> Result<Discs<Elastic>, String> {
     let mut system = hexagonal_fluid(n, phi, 1.0, 1.0, 1).map_err(|e| e.to_string())?;
     if store != "2d" {
         system = shuffled(system, 2);
     }
-    let model = Discs::new(&system, Elastic)
-        .map_err(|e| e.to_string())?
-        .with_renumbering(store != "2d-shuffled-kept" && n >= edmd_2d::RENUMBER_FROM);
-    // (The simulations below renumber when they take the model, as any simulation does.)
-    drop(system);
-    let mut sim = Simulation::new(model, EarliestEventQueue::new(), (), 0.0);
-    sim.run(Stop::Collisions(eq * n as u64));
-    sim.rebase();
-    Ok(sim.model)
+    // (The simulation renumbers when it takes the model, as any simulation does.)
+    Discs::new(&system, Elastic)
+        .map_err(|e| e.to_string())
+        .map(|m| m.with_renumbering(store != "2d-shuffled-kept" && n >= edmd_2d::RENUMBER_FROM))
 }
 
 /// An elastic chain of `n` rods of radius 0.25 at line fraction 0.25 between walls (the
-/// `edmd-1d` bench's system), equilibrated for `eq` collisions per rod.
-fn chain(n: usize, eq: u64) -> Result<edmd_1d::Chain<Elastic>, String> {
+/// `edmd-1d` bench's system), random positions and Maxwell–Boltzmann velocities.
+fn chain(n: usize) -> Result<edmd_1d::Chain<Elastic>, String> {
     let text = format!(
         r#"{{"dimension": 1, "box": {{"length": {l}}}, "radius": 0.25,
             "generate": {{"count": {n}, "positions": "random", "velocities": {{"maxwell": {{"temperature": 1.0}}}}}},
             "seed": 1, "stop": {{"collisions": 1}}}}"#,
         l = 2.0 * n as f64
     );
-    let p = ChainScene::parse(&text)
+    ChainScene::parse(&text)
         .and_then(|s| s.prepare())
-        .map_err(|e| e.to_string())?;
-    let mut sim = Simulation::new(p.chain(Elastic), EarliestEventQueue::new(), (), 0.0);
-    sim.run(Stop::Collisions(eq * n as u64));
-    sim.rebase();
-    Ok(sim.model)
+        .map(|p| p.chain(Elastic))
+        .map_err(|e| e.to_string())
 }
 
-/// Seconds for `k` collisions (the scheduler's rebuild is not timed).
-fn time<M: Model, S: Scheduler<M>>(model: M, scheduler: S, k: u64) -> Result<f64, String> {
+/// `model` after `eq` collisions under the earliest-event queue, clocks rebased.
+fn equilibrated<M: Model>(model: M, eq: u64) -> M {
+    let mut sim = Simulation::new(model, EarliestEventQueue::new(), (), 0.0);
+    sim.run(Stop::Collisions(eq));
+    sim.rebase();
+    sim.model
+}
+
+/// Seconds for `k` collisions after `eq` untimed ones, in one simulation under `scheduler`
+/// (its rebuilds at the start and at the origin move after the `eq` are not timed).
+fn time<M: Model, S: Scheduler<M>>(model: M, scheduler: S, eq: u64, k: u64) -> Result<f64, String> {
     let mut sim = Simulation::new(model, scheduler, (), 0.0);
+    collisions(&mut sim, eq)?;
+    sim.rebase();
+    collisions(&mut sim, k)
+}
+
+/// Runs `sim` for `k` collisions; the seconds they took. One function for the untimed and the
+/// timed collisions, not inlined: the event loop is compiled once, as it was when only the
+/// timed collisions ran here.
+#[inline(never)]
+fn collisions<M: Model, S: Scheduler<M>>(
+    sim: &mut Simulation<M, S, ()>,
+    k: u64,
+) -> Result<f64, String> {
+    let before = sim.counts().collisions();
     let t = Instant::now();
     let status = sim.run(Stop::Collisions(k));
     let seconds = t.elapsed().as_secs_f64();
+    let done = sim.counts().collisions() - before;
     // A run that stopped early would report a rate for collisions it never did.
-    if status != edmd_core::Status::Completed || sim.counts().collisions() != k {
+    if status != edmd_core::Status::Completed || done != k {
         return Err(format!(
-            "benchmark run stopped early ({}) after {} of {k} collisions",
+            "benchmark run stopped early ({}) after {done} of {k} collisions",
             status.word(),
-            sim.counts().collisions()
         ));
     }
     Ok(seconds)
@@ -517,7 +540,9 @@ fn report(figures: &[Figure], quick: bool, conditions: &Conditions) -> String {
         md,
         "2D: periodic box, discs of radius 1 on a hexagonal lattice at area fraction φ, \
          Maxwell–Boltzmann velocities (T = 1, seed 1), equilibrated 20 collisions per disc (3 at \
-         N = 10⁶, 5 in `--quick`) under the earliest-event queue. `2d-shuffled`: the same fluid with its \
+         N = 10⁶, 5 in `--quick`) in the same simulation as the timed collisions, under the \
+         scheduler timed (the all-pairs scan: under the earliest-event queue; the sequences are \
+         the same bit for bit, so is the state timed). `2d-shuffled`: the same fluid with its \
          discs listed in a seeded random order, as a long run leaves them, stored in cell order as \
          by default; `2d-shuffled-kept`: the same, renumbering off. 1D: elastic chain of rods \
          (radius 0.25, line fraction 0.25) between walls.\n"
