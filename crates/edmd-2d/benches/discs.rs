@@ -1,7 +1,7 @@
 //! Collisions per second of equilibrated hard-disc fluids in a periodic box — the issue's
 //! figures: N = 10⁴ and 10⁵ at area fractions 0.3 and 0.6, and N = 10⁶ at 0.6 — with the cell
 //! list under the earliest-event queue (`"queue"`), the calendar queue, the ladder queue (the
-//! default `"auto"` takes the calendar below 5·10⁴ discs, the ladder from there) and (at
+//! default `"auto"` takes the calendar below 10⁵ discs, the ladder from there) and (at
 //! N = 10⁴ only) the lazy-deletion event heap; plus the all-pairs reference scan at
 //! N = 500. Each system starts on a hexagonal lattice and runs 20 collisions per disc (2 at
 //! N = 10⁶) to melt it before anything is timed; a timed iteration is 20 000 collisions of the

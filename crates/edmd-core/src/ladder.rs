@@ -15,8 +15,9 @@
 //! event order, so events leave in exactly the order of [`crate::Event`]: bit-identical to the
 //! other schedulers'.
 //!
-//! Faster than the calendar once the particles outgrow the cache, 2–11 % slower while they fit
-//! (for about the same instructions): [`LADDER_FROM`] says where the default switches.
+//! Faster than the calendar once the particles outgrow the cache (from ~10⁵), 1–16 % slower
+//! while they fit (for about the same instructions): [`LADDER_FROM`] says where the default
+//! switches.
 
 use crate::calendar::{bucket_index, front_width, Entry};
 use crate::event::{Event, EventKind};
@@ -27,12 +28,13 @@ use crate::scheduler::{
 
 /// Particles from which [`crate::scene::SchedulerKind::Auto`] takes the ladder queue instead of
 /// the calendar. Alternating runs (`xtask bench --one SYS SCHED N …`, docs/performance.md,
-/// eighteenth round), the ladder's fastest run over the calendar's: rod chains 1.10–1.11 at
-/// 10⁴ and 2·10⁴ rods, 1.07 at 5·10⁴, 0.88–1.12 at 10⁵, 0.77 at 2·10⁵, 0.69–0.72 at 5·10⁵ and
-/// 10⁶; discs at φ = 0.6 1.02–1.04 at 10⁴, 1.03 at 2·10⁴, 0.87–0.91 at 5·10⁴, 0.89–0.94 at
-/// 10⁵, 0.90–0.92 at 10⁶. One threshold for both engines: between 5·10⁴ and 10⁵ rods the
-/// calendar would be up to ~10 % faster on a quiet machine.
-pub const LADDER_FROM: usize = 50_000;
+/// nineteenth round, the calendar's nodes at 32 bytes), the ladder's fastest run over the
+/// calendar's: discs at φ = 0.6 1.01 at 10⁴, 1.16 at 5·10⁴, 0.92 at 10⁵, 1.00 at 2·10⁵, 0.91 at
+/// 10⁶; rod chains 1.13 at 10⁴, 1.00 at 5·10⁴, 0.89 at 10⁵, 0.84 at 2·10⁵, 0.68 at 10⁶ (at
+/// 10⁴, 2·10⁵ and 10⁶ with the logs' vectors that the pool replaced, which ran 5–8 % slower
+/// than the pool at 10⁵–10⁶). The
+/// eighteenth round had put it at 5·10⁴, against a calendar whose nodes had grown to 64 bytes.
+pub const LADDER_FROM: usize = 100_000;
 
 /// Buckets an epoch is cut into, as a power of two.
 const EPOCH_BITS: u32 = 10;

@@ -96,7 +96,7 @@ impl StopSpec {
 pub enum SchedulerKind {
     /// The default: [`SchedulerKind::Calendar`] below [`crate::ladder::LADDER_FROM`]
     /// particles, [`SchedulerKind::Ladder`] from there, the faster of the two on each side in
-    /// the measurements of `docs/performance.md` (eighteenth round).
+    /// the measurements of `docs/performance.md` (nineteenth round).
     #[default]
     Auto,
     /// One pending event per particle in an O(1) calendar queue (Paul 2007): fewest
