@@ -606,68 +606,14 @@ impl<M: Model> Scheduler<M> for CalendarQueue {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::observe::Observer;
     use crate::scheduler::{EarliestEventQueue, EventHeap};
+    use crate::testing::{order, Timers};
     use rand::Rng;
-
-    /// Particles that each fire at a fixed, increasing list of times (a wall event each, then
-    /// nothing): a model whose event times can be spread as wide as a test likes.
-    #[derive(Clone)]
-    struct Timers {
-        times: Vec<Vec<f64>>,
-        count: Vec<u32>,
-    }
-
-    impl Model for Timers {
-        fn len(&self) -> usize {
-            self.times.len()
-        }
-        fn counter(&self, i: usize) -> u32 {
-            self.count[i]
-        }
-        fn predict<F: FnMut(Event)>(&self, i: usize, sink: &mut F) {
-            if let Some(&t) = self.times[i].get(self.count[i] as usize) {
-                sink(Event::wall(t, i, self.count[i], 0));
-            }
-        }
-        fn predict_all<F: FnMut(Event)>(&self, sink: &mut F) {
-            for i in 0..self.len() {
-                self.predict(i, sink);
-            }
-        }
-        fn execute<O: Observer>(&mut self, e: &Event, _: &mut O) -> Outcome {
-            self.count[e.i as usize] += 1;
-            Outcome::One(e.i as usize)
-        }
-        fn synchronise(&mut self, _: f64) {}
-        fn rebase(&mut self, _: f64) {}
-        fn kinetic_energy(&self) -> f64 {
-            0.0
-        }
-    }
-
-    /// Every event `s` hands out for `m`, to the end, as (time bits, particle, counter).
-    fn order<S: Scheduler<Timers>>(mut s: S, mut m: Timers) -> Vec<(u64, u32, u32)> {
-        s.rebuild(&m);
-        let mut out = Vec::new();
-        while let Some(e) = s.next(&m, f64::INFINITY) {
-            assert!(out
-                .last()
-                .is_none_or(|l: &(u64, u32, u32)| f64::from_bits(l.0) <= e.time));
-            out.push((e.time.to_bits(), e.i, e.count_i));
-            let o = m.execute(&e, &mut ());
-            s.update(&m, o);
-        }
-        out
-    }
 
     /// The calendar, ladder and earliest-event queues hand out every event of the timers
     /// `times` in the heap's order.
     fn assert_heap_order(times: Vec<Vec<f64>>) {
-        let m = Timers {
-            count: vec![0; times.len()],
-            times,
-        };
+        let m = Timers::new(times);
         let events: usize = m.times.iter().map(Vec::len).sum();
         let heap = order(EventHeap::new(), m.clone());
         assert_eq!(heap.len(), events);

@@ -552,6 +552,7 @@ mod tests {
     use super::*;
     use crate::observe::Observer;
     use crate::scheduler::EventHeap;
+    use crate::testing::{order, Timers};
 
     /// Particle 0 fires a wall event every unit of time, and each of them moves its pair
     /// event with particle 1 to a new time ~10¹² ahead (a partner far away whose prediction
@@ -617,91 +618,41 @@ mod tests {
         }
     }
 
-    /// N particles that each fire a wall event and are due again 1 to 11 time units later (a
-    /// spread of hashed steps, so that later epochs' logs fill and empty again and again).
-    #[derive(Clone)]
-    struct Hold {
-        next: Vec<f64>,
-        count: Vec<u32>,
-    }
-
-    impl Hold {
-        fn new(n: usize) -> Self {
-            let mut m = Hold {
-                next: vec![0.0; n],
-                count: vec![0; n],
-            };
-            for i in 0..n {
-                m.next[i] = m.step(i);
-            }
-            m
-        }
-        fn step(&self, i: usize) -> f64 {
-            let h = (i as u64 * 2_654_435_761 + u64::from(self.count[i]) * 40_503) % 1000;
-            1.0 + h as f64 * 0.01
-        }
-    }
-
-    impl Model for Hold {
-        fn len(&self) -> usize {
-            self.next.len()
-        }
-        fn counter(&self, i: usize) -> u32 {
-            self.count[i]
-        }
-        fn predict<F: FnMut(Event)>(&self, i: usize, sink: &mut F) {
-            sink(Event::wall(self.next[i], i, self.count[i], 0));
-        }
-        fn predict_all<F: FnMut(Event)>(&self, sink: &mut F) {
-            for i in 0..self.len() {
-                self.predict(i, sink);
-            }
-        }
-        fn execute<O: Observer>(&mut self, e: &Event, _: &mut O) -> Outcome {
-            let i = e.i as usize;
-            self.count[i] += 1;
-            self.next[i] += self.step(i);
-            Outcome::One(i)
-        }
-        fn synchronise(&mut self, _: f64) {}
-        fn rebase(&mut self, _: f64) {}
-        fn kinetic_energy(&self) -> f64 {
-            0.0
-        }
-    }
-
     /// The logs' pool gives a log's chunks back when its epoch is dealt out: it never holds
     /// more chunks than the tickets in all logs at their most fill, plus one a log; and the
     /// events leave in the heap's order across the chunks' seams.
     #[test]
     fn the_logs_pool_holds_no_more_than_the_logs_at_their_fullest() {
-        let (n, events) = (5000, 200_000);
-        let mut m = Hold::new(n);
-        let mut heap = EventHeap::new();
+        // 5 000 timers, each due again 1 to 11 time units after it fires (hashed steps), so
+        // that later epochs' logs fill and empty again and again: 40 firings each.
+        let times = (0..5000u64)
+            .map(|i| {
+                let mut t = 0.0;
+                (0..40u64)
+                    .map(|c| {
+                        t += 1.0 + ((i * 2_654_435_761 + c * 40_503) % 1000) as f64 * 0.01;
+                        t
+                    })
+                    .collect()
+            })
+            .collect();
+        let mut m = Timers::new(times);
+        let heap = order(EventHeap::new(), m.clone());
         let mut q = LadderQueue::new();
-        let mut h = m.clone();
-        Scheduler::<Hold>::rebuild(&mut heap, &h);
         q.rebuild(&m);
-        let mut most = q.in_logs;
-        for _ in 0..events {
-            let e = q.next(&m, f64::INFINITY).unwrap();
-            let f = heap.next(&h, f64::INFINITY).unwrap();
-            assert_eq!(
-                (e.time.to_bits(), e.i, e.count_i),
-                (f.time.to_bits(), f.i, f.count_i)
-            );
+        let (mut most, mut seen) = (q.in_logs, Vec::new());
+        while let Some(e) = q.next(&m, f64::INFINITY) {
+            seen.push((e.time.to_bits(), e.i, e.count_i));
             let o = m.execute(&e, &mut ());
             q.update(&m, o);
-            let o = h.execute(&f, &mut ());
-            heap.update(&h, o);
             most = most.max(q.in_logs);
         }
-        // Every particle fired many times, refiled through the logs of several laps of the
-        // ring: ~2·10⁵ tickets went through them (one an event), which a pool that kept its
-        // chunks would hold in ~830 of them (tried).
-        assert!(m.count.iter().all(|&c| c > 10));
+        assert_eq!(seen, heap);
+        // 2·10⁵ tickets went through the logs (one an event) over several laps of the ring,
+        // which a pool that kept its chunks held in 827 (tried) against the bound's 36.
+        assert_eq!(seen.len(), 200_000);
         assert!(
-            q.logs.len() >= 8 && most >= n / 2,
+            q.logs.len() >= 8 && most >= 2500,
             "{} logs, {most} tickets",
             q.logs.len()
         );
@@ -712,17 +663,6 @@ mod tests {
             q.pool.chunks.len(),
             q.logs.len()
         );
-    }
-
-    fn order<S: Scheduler<FarMover>>(mut s: S, mut m: FarMover) -> Vec<(u64, u32, u32)> {
-        s.rebuild(&m);
-        let mut out = Vec::new();
-        while let Some(e) = s.next(&m, f64::INFINITY) {
-            out.push((e.time.to_bits(), e.i, e.count_i));
-            let o = m.execute(&e, &mut ());
-            s.update(&m, o);
-        }
-        out
     }
 
     #[test]

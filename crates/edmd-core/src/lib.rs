@@ -98,6 +98,8 @@ pub mod scene;
 pub mod scheduler;
 pub mod sim;
 pub mod stats;
+#[cfg(test)]
+mod testing;
 pub mod vector;
 
 pub use calendar::CalendarQueue;
