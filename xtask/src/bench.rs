@@ -234,9 +234,10 @@ pub fn one(args: &[&str]) -> Result<bool, String> {
     let (n, phi, eq, k) = (num(n)? as usize, num(phi)?, num(eq)? as u64, num(k)? as u64);
     // Each figure equilibrates under the scheduler it times, in one simulation, as a run
     // would: the state timed is the same under every scheduler (their sequences agree bit for
-    // bit), the queue timed is warm, its vectors at the high-water marks of a run, and the
-    // peak RSS holds that queue alone (not another one's freed blocks beside it). The
-    // all-pairs scan, too slow to melt a lattice, starts from the earliest-event queue's.
+    // bit), and the queue timed has a run's history, its vectors at a run's high-water marks
+    // in the peak RSS (a queue built for the timed part alone hid the ladder's logs growing in
+    // long runs). The all-pairs scan, too slow to melt a lattice, starts from the
+    // earliest-event queue's.
     let seconds = match *system {
         "2d" | "2d-shuffled" | "2d-shuffled-kept" => {
             let model = fluid(n, phi, system)?;

@@ -32,8 +32,8 @@ use crate::scheduler::{
 /// calendar's: discs at φ = 0.6 1.01 at 10⁴, 1.16 at 5·10⁴, 0.92 at 10⁵, 1.00 at 2·10⁵, 0.91 at
 /// 10⁶; rod chains 1.13 at 10⁴, 1.00 at 5·10⁴, 0.89 at 10⁵, 0.84 at 2·10⁵, 0.68 at 10⁶ (at
 /// 10⁴, 2·10⁵ and 10⁶ with the logs' vectors that the pool replaced, which ran 5–8 % slower
-/// than the pool at 10⁵–10⁶). The
-/// eighteenth round had put it at 5·10⁴, against a calendar whose nodes had grown to 64 bytes.
+/// than the pool at 10⁵–10⁶). The eighteenth round had put it at 5·10⁴, against a calendar
+/// whose nodes had grown to 64 bytes.
 pub const LADDER_FROM: usize = 100_000;
 
 /// Buckets an epoch is cut into, as a power of two.
