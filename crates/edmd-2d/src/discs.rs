@@ -455,11 +455,10 @@ impl<R: CollisionRule> Discs<R> {
         system.check()?;
         check_count(system)?;
         let domain = system.domain;
-        let positions: Vec<Vec2> = system.positions.iter().map(|r| domain.wrap(*r)).collect();
         Ok(Self::assemble(
             system,
-            &positions,
-            &vec![0.0; positions.len()],
+            |k| domain.wrap(system.positions[k]),
+            |_| 0.0,
             0.0,
             rule,
         ))
@@ -471,6 +470,7 @@ impl<R: CollisionRule> Discs<R> {
     /// their last bits), and each disc joins the cell it occupies at `now`, so the continuation
     /// predicts exactly the events an uninterrupted run would.
     pub fn restored(system: &System, rule: R, clocks: &[f64], now: f64) -> Result<Self> {
+        system.check_lengths()?;
         if clocks.len() != system.positions.len() {
             return Err(edmd_core::EdmdError::scene(
                 "restart.clocks",
@@ -504,24 +504,36 @@ impl<R: CollisionRule> Discs<R> {
         };
         at_now.check()?;
         check_count(system)?;
-        Ok(Self::assemble(system, &system.positions, clocks, now, rule))
+        Ok(Self::assemble(
+            system,
+            |k| system.positions[k],
+            |k| clocks[k],
+            now,
+            rule,
+        ))
     }
 
-    /// Discs at `positions` with `clocks`, each in the cell of its position at `now`.
-    fn assemble(system: &System, positions: &[Vec2], clocks: &[f64], now: f64, rule: R) -> Self {
+    /// Disc `k` at `position(k)` with the clock `clock(k)` and the system's velocity, each in
+    /// the cell of its position at `now`. Positions and clocks are read as the discs are built,
+    /// not gathered first: copies of them made the set-up's peak 24 MB larger than the model
+    /// at 10⁶ discs (which is the peak RSS of a run under the calendar).
+    fn assemble(
+        system: &System,
+        position: impl Fn(usize) -> Vec2,
+        clock: impl Fn(usize) -> f64,
+        now: f64,
+        rule: R,
+    ) -> Self {
         let domain = system.domain;
         let radius = system.radius;
         let sigma = 2.0 * radius;
-        let n = positions.len();
+        let n = system.positions.len();
         let phi = n as f64 * std::f64::consts::PI * radius * radius / domain.area();
         let mut grid = Grid::new(&domain, sigma, cell_budget(n, phi, rule.is_elastic()));
-        let mut discs: Vec<Disc> = positions
-            .iter()
-            .zip(&system.velocities)
-            .zip(clocks)
-            .map(|((r, v), &t)| {
-                let mut d = Particle::new(*r, *v);
-                d.t = t;
+        let mut discs: Vec<Disc> = (0..n)
+            .map(|k| {
+                let mut d = Particle::new(position(k), system.velocities[k]);
+                d.t = clock(k);
                 d
             })
             .collect();
@@ -1672,6 +1684,24 @@ mod tests {
 
     /// On a processor without AVX2 both calls run the baseline build, and this holds
     /// trivially; CI's machine has AVX2.
+    /// A restart whose velocities are fewer than its positions is an error naming them, not
+    /// a panic when the discs are built.
+    #[test]
+    fn a_restart_with_too_few_velocities_is_an_error_naming_them() {
+        let system = System {
+            domain: crate::Domain::walls(20.0, 10.0),
+            radius: 1.0,
+            mass: 1.0,
+            positions: vec![Vec2::new(5.0, 5.0), Vec2::new(9.0, 5.0)],
+            velocities: vec![Vec2::new(1.0, 0.0)],
+        };
+        let err = Discs::restored(&system, edmd_core::Elastic, &[0.0, 0.0], 0.0)
+            .err()
+            .map(|e| e.to_string())
+            .unwrap_or_default();
+        assert!(err.contains("velocities"), "{err}");
+    }
+
     #[test]
     fn both_builds_of_the_pair_arithmetic_give_the_same_bits() {
         let mut rng = edmd_core::init::rng(11);

@@ -25,6 +25,21 @@ pub struct System {
 }
 
 impl System {
+    /// Checks that there are as many velocities as positions.
+    pub fn check_lengths(&self) -> Result<()> {
+        let n = self.positions.len();
+        if self.velocities.len() != n {
+            return Err(EdmdError::scene(
+                "velocities",
+                format!(
+                    "has {} entries but there are {n} positions: the arrays must have the same length",
+                    self.velocities.len()
+                ),
+            ));
+        }
+        Ok(())
+    }
+
     /// Checks every number, the box, the lengths of the arrays, that every disc lies inside the
     /// walls and that no two discs overlap (with a grid: O(N)).
     pub fn check(&self) -> Result<()> {
@@ -40,16 +55,7 @@ impl System {
             return Err(EdmdError::scene("mass", format!("must be > 0, got {mass}")));
         }
         self.domain.check(radius)?;
-        let n = self.positions.len();
-        if self.velocities.len() != n {
-            return Err(EdmdError::scene(
-                "velocities",
-                format!(
-                    "has {} entries but there are {n} positions: the arrays must have the same length",
-                    self.velocities.len()
-                ),
-            ));
-        }
+        self.check_lengths()?;
         for (key, xs) in [
             ("positions", &self.positions),
             ("velocities", &self.velocities),
