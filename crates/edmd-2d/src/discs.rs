@@ -515,8 +515,8 @@ impl<R: CollisionRule> Discs<R> {
 
     /// Disc `k` at `position(k)` with the clock `clock(k)` and the system's velocity, each in
     /// the cell of its position at `now`. Positions and clocks are read as the discs are built,
-    /// not gathered first: copies of them made the set-up's peak 24 MB larger than the model
-    /// at 10⁶ discs (which is the peak RSS of a run under the calendar).
+    /// not gathered first: copies of them made the set-up's peak 24 MB larger at 10⁶ discs,
+    /// and that peak is a run's peak RSS under the calendar.
     fn assemble(
         system: &System,
         position: impl Fn(usize) -> Vec2,
@@ -1682,8 +1682,6 @@ mod tests {
         (me, batch)
     }
 
-    /// On a processor without AVX2 both calls run the baseline build, and this holds
-    /// trivially; CI's machine has AVX2.
     /// A restart whose velocities are fewer than its positions is an error naming them, not
     /// a panic when the discs are built.
     #[test]
@@ -1702,6 +1700,8 @@ mod tests {
         assert!(err.contains("velocities"), "{err}");
     }
 
+    /// On a processor without AVX2 both calls run the baseline build, and this holds
+    /// trivially; CI's machine has AVX2.
     #[test]
     fn both_builds_of_the_pair_arithmetic_give_the_same_bits() {
         let mut rng = edmd_core::init::rng(11);
