@@ -340,22 +340,6 @@ impl CalendarQueue {
         }
     }
 
-    /// Replaces particle `p`'s entry with `e`. Always inlined: once the node's packing made it
-    /// longer the compiler called it, +40 instructions a collision in 1D.
-    #[inline(always)]
-    fn set(&mut self, p: usize, e: Event) {
-        // In a large system the new bucket's head is a miss: asked for first, it overlaps the
-        // misses of the removal instead of following them.
-        let k = self.index_of(e.time);
-        if self.ahead != 0 {
-            crate::hint::prefetch(&self.heads, (k & self.mask) as usize);
-        }
-        self.detach(p as u32);
-        self.nodes[p].entry.store(p as u32, &e);
-        self.kinds[p] = e.kind;
-        self.attach_at(p as u32, k);
-    }
-
     /// Moves overflow entries that the ring now covers into their buckets.
     fn drain_overflow(&mut self) {
         let mut p = self.overflow;
@@ -526,9 +510,20 @@ enum ListHead {
 }
 
 impl EntryPerParticle for CalendarQueue {
+    /// Always inlined: once the node's packing made the move longer the compiler called it,
+    /// +40 instructions a collision in 1D.
     #[inline(always)]
     fn replace(&mut self, p: usize, e: Event) {
-        self.set(p, e);
+        // In a large system the new bucket's head is a miss: asked for first, it overlaps the
+        // misses of the removal instead of following them.
+        let k = self.index_of(e.time);
+        if self.ahead != 0 {
+            crate::hint::prefetch(&self.heads, (k & self.mask) as usize);
+        }
+        self.detach(p as u32);
+        self.nodes[p].entry.store(p as u32, &e);
+        self.kinds[p] = e.kind;
+        self.attach_at(p as u32, k);
     }
 
     #[inline(always)]

@@ -295,21 +295,6 @@ impl LadderQueue {
         }
     }
 
-    /// Replaces particle `p`'s entry with `e`.
-    #[inline(always)]
-    fn set(&mut self, p: usize, e: Event) {
-        let k = self.index_of(e.time);
-        if self.records[p].in_now {
-            self.remove_now(p as u32);
-        }
-        let r = &mut self.records[p];
-        r.entry.store(p as u32, &e);
-        r.kind = e.kind;
-        if e.time != f64::INFINITY {
-            self.file(p as u32, k);
-        }
-    }
-
     /// Drops the far log's stale tickets and duplicates, so that entries moved again and
     /// again far ahead do not pile up: the far log stays within twice its particles or N.
     #[cold]
@@ -455,7 +440,16 @@ impl LadderQueue {
 impl EntryPerParticle for LadderQueue {
     #[inline(always)]
     fn replace(&mut self, p: usize, e: Event) {
-        self.set(p, e);
+        let k = self.index_of(e.time);
+        if self.records[p].in_now {
+            self.remove_now(p as u32);
+        }
+        let r = &mut self.records[p];
+        r.entry.store(p as u32, &e);
+        r.kind = e.kind;
+        if e.time != f64::INFINITY {
+            self.file(p as u32, k);
+        }
     }
 
     #[inline(always)]

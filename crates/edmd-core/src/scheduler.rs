@@ -240,9 +240,17 @@ pub(crate) fn replace_entries<M: Model, Q: EntryPerParticle>(
 }
 
 impl EntryPerParticle for EarliestEventQueue {
-    #[inline(always)]
+    #[inline]
     fn replace(&mut self, p: usize, e: Event) {
-        self.set(p, e);
+        let old = self.entry[p];
+        self.entry[p] = e;
+        let k = self.pos[p] as usize;
+        self.heap[k].time = e.time;
+        if e < old {
+            self.sift_up(k);
+        } else {
+            self.sift_down(k);
+        }
     }
 
     #[inline(always)]
@@ -314,19 +322,6 @@ impl EarliestEventQueue {
             k = c;
         }
         self.place(k, s);
-    }
-
-    #[inline]
-    fn set(&mut self, p: usize, e: Event) {
-        let old = self.entry[p];
-        self.entry[p] = e;
-        let k = self.pos[p] as usize;
-        self.heap[k].time = e.time;
-        if e < old {
-            self.sift_up(k);
-        } else {
-            self.sift_down(k);
-        }
     }
 }
 
