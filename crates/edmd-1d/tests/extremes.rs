@@ -338,6 +338,40 @@ fn a_bead_too_slow_to_arrive_in_representable_time_never_collides() {
     assert_eq!(sim.model.positions_at(sim.now()), vec![1.0]);
 }
 
+#[test]
+fn a_collision_stop_on_beads_flying_apart_ends_quiescent_not_completed() {
+    // Three elastic point beads between open ends meet at x = 4 at t = 2, a triple contact
+    // carried out as three binary collisions in tie order; then they separate for ever, long
+    // before the 1 000 collisions asked for. Every scheduler says so instead of reporting the
+    // stop as reached.
+    let chain = || {
+        Chain::new(
+            &[2.0, 4.0, 6.0],
+            &[1.0, 0.0, -1.0],
+            0.0,
+            1.0,
+            10.0,
+            OPEN,
+            Elastic,
+        )
+    };
+    fn run<S: Scheduler<Chain<Elastic>>>(chain: Chain<Elastic>, s: S) -> (Status, u64) {
+        let mut sim = Simulation::new(chain, s, (), 0.0);
+        (sim.run(Stop::Collisions(1000)), sim.counts().collisions())
+    }
+    let expected = (Status::Quiescent, 3);
+    assert_eq!(run(chain(), EventHeap::new()), expected);
+    assert_eq!(run(chain(), AllPairs), expected);
+    assert_eq!(run(chain(), edmd_core::CalendarQueue::new()), expected);
+    assert_eq!(run(chain(), edmd_core::LadderQueue::new()), expected);
+    // A time stop idles to its time, and a quiescent stop is reached.
+    let mut sim = Simulation::new(chain(), EventHeap::new(), (), 0.0);
+    assert_eq!(sim.run(Stop::Time(50.0)), Status::Completed);
+    assert_eq!(sim.time(), 50.0);
+    let mut sim = Simulation::new(chain(), EventHeap::new(), (), 0.0);
+    assert_eq!(sim.run(Stop::Quiescent), Status::Completed);
+}
+
 // --- Long runs and large absolute times -----------------------------------------------------
 
 fn prepared(text: &str) -> edmd_1d::scene::Prepared {

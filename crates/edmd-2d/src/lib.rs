@@ -81,7 +81,8 @@ impl RuleVisitor for Advance {
         let mut sim =
             Simulation::new(model, EventHeap::new(), (), start).with_limits(p.options.limits);
         match sim.run(Stop::Time(self.at)) {
-            Status::Completed => Ok(sim.model.snapshot(sim.now())),
+            // A time stop idles to its time when no event is left: never quiescent.
+            Status::Completed | Status::Quiescent => Ok(sim.model.snapshot(sim.now())),
             Status::CollisionCap => Err(EdmdError::scene(
                 "stop.max_collisions",
                 format!(

@@ -306,10 +306,15 @@ fn print_summary(scene: &Path, out: &RunOutput) {
         out.counts.wall,
         out.counts.events
     );
-    println!(
-        "  kinetic energy {ke0:.6e} -> {ke1:.6e} (ratio {:.6e})",
-        if ke0 > 0.0 { ke1 / ke0 } else { f64::NAN }
-    );
+    // No ratio to a start without kinetic energy (0/0).
+    if ke0 > 0.0 {
+        println!(
+            "  kinetic energy {ke0:.6e} -> {ke1:.6e} (ratio {:.6e})",
+            ke1 / ke0
+        );
+    } else {
+        println!("  kinetic energy {ke0:.6e} -> {ke1:.6e}");
+    }
     let mut line = format!("  temperature {:.6}", num("temperature"));
     if let Some(p) = s.get("pressure").and_then(Value::as_f64) {
         line += &format!("   pressure {p:.6}");

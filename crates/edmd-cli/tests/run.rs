@@ -64,3 +64,53 @@ fn run_writes_the_summary_and_the_collision_log_atomically() {
     assert_eq!(left.len(), 2, "{left:?}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// Discs at rest under a collision stop with a thermo interval: no event will ever happen, and
+/// the run once wrote thermo rows for ever (11 million in 20 s). It must end at once with status
+/// `quiescent`, exit code 3 and its message. Waited for with a deadline, so that a regression
+/// fails instead of hanging the suite.
+#[test]
+fn a_collision_stop_with_outputs_on_discs_at_rest_ends_quiescent_instead_of_running_for_ever() {
+    let dir = std::env::temp_dir().join(format!("edmd-rest-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let scene = dir.join("rest.json");
+    std::fs::write(
+        &scene,
+        r#"{"dimension": 2, "box": {"x": "periodic", "y": "periodic"}, "radius": 1.0,
+            "generate": {"count": 100, "area_fraction": 0.3, "positions": "hexagonal",
+                         "velocities": {"maxwell": {"temperature": 0}}},
+            "stop": {"collisions": 1000},
+            "output": {"thermo": {"file": "thermo.csv", "every": 1.0}}}"#,
+    )
+    .unwrap();
+    let mut child = Command::new(env!("CARGO_BIN_EXE_edmd"))
+        .args(["run", "rest.json", "--summary", "s.json"])
+        .current_dir(&dir)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(60);
+    let status = loop {
+        if let Some(status) = child.try_wait().unwrap() {
+            break status;
+        }
+        if std::time::Instant::now() > deadline {
+            child.kill().unwrap();
+            panic!("`edmd run` on discs at rest still running after 60 s");
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    };
+    let mut stderr = String::new();
+    std::io::Read::read_to_string(&mut child.stderr.take().unwrap(), &mut stderr).unwrap();
+    assert_eq!(status.code(), Some(3), "{stderr}");
+    assert!(stderr.contains("no event is left"), "{stderr}");
+    let s: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.join("s.json")).unwrap()).unwrap();
+    assert_eq!(s["status"], "quiescent");
+    assert_eq!(s["pair_collisions"], 0);
+    // The header and the one interval it took to find out.
+    let rows = std::fs::read_to_string(dir.join("thermo.csv")).unwrap();
+    assert_eq!(rows.lines().count(), 2, "{rows}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -416,6 +416,7 @@ where
     let mut interrupted = false;
     let status = loop {
         let done = sim.counts().collisions() - c0;
+        let events_before = sim.counts().events;
         let want = match opts.stop {
             Stop::Collisions(k) => k.saturating_sub(done),
             _ => u64::MAX,
@@ -443,15 +444,24 @@ where
                     end = Some(Status::CollisionCap);
                 }
             }
-            Status::Completed if !pause.is_finite() => end = Some(Status::Completed),
+            // The segment ran until no event was left.
+            Status::Completed if !pause.is_finite() => end = Some(ran_out(opts.stop)),
             Status::Completed => {
                 let t = Instant::now();
                 emit(&mut sim, &mut w, pause, &tally_of, scene.as_ref(), c0)?;
                 output_seconds += t.elapsed().as_secs_f64();
+                // A collision stop's outputs would otherwise go on for ever once nothing moves
+                // towards anything: asked after a segment without a single event (a moving
+                // system has its cell crossings at least), so that a running system is not
+                // asked at every output time.
+                let idle = sim.counts().events == events_before;
                 if pause >= stop_time || (opts.stop == Stop::Quiescent && quiescent(&mut sim)) {
                     end = Some(Status::Completed);
+                } else if matches!(opts.stop, Stop::Collisions(_)) && idle && quiescent(&mut sim) {
+                    end = Some(Status::Quiescent);
                 }
             }
+            Status::Quiescent => end = Some(st),
         }
         if let Some(m) = monitor.as_deref_mut() {
             let fraction = match opts.stop {
@@ -520,6 +530,15 @@ where
         interrupted,
         restart_file: restart_path.filter(|_| scene.is_some()),
     })
+}
+
+/// How a run under `stop` ends when no event is left: a collision stop short of its count, a
+/// quiescent stop at its goal (a time stop idles to its time instead).
+fn ran_out(stop: Stop) -> Status {
+    match stop {
+        Stop::Collisions(_) => Status::Quiescent,
+        _ => Status::Completed,
+    }
 }
 
 /// Is there no further event at all? Asks the scheduler for one with no horizon; if there is,
@@ -686,6 +705,19 @@ fn summarise<M: Engine, S: Scheduler<M>, O: Observer>(
     if let Status::Collapse(info) = status {
         s.insert("message".into(), json!(info.to_string()));
         s.insert("collapse_particles".into(), json!(info.particles));
+    }
+    if *status == Status::Quiescent {
+        s.insert(
+            "message".into(),
+            json!(format!(
+                "no event is left: nothing moves towards anything (every pair separating, \
+                 nothing heading for a wall), so the {} collisions asked for will never happen",
+                match opts.stop {
+                    Stop::Collisions(k) => k,
+                    _ => 0,
+                }
+            )),
+        );
     }
     if *status == Status::CollisionCap {
         s.insert(

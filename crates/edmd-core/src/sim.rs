@@ -13,6 +13,7 @@ pub enum Stop {
     /// At this absolute time; the final state is the state at exactly that time.
     Time(f64),
     /// After this many collisions (pair + wall) in this run; the final state is at the last one.
+    /// A run that has no event left before ends [`Status::Quiescent`].
     Collisions(u64),
     /// When no further event can happen (every pair separating, every particle leaving every
     /// wall).
@@ -46,15 +47,21 @@ pub enum Status {
     CollisionCap,
     /// The event rate ran away: inelastic collapse.
     Collapse(CollapseInfo),
+    /// No event was left before a [`Stop::Collisions`] count: every pair is separating and
+    /// nothing is heading for a wall or a cell face, so no collision will ever happen again
+    /// (discs at rest; beads flying apart past open ends). A time stop idles to its time
+    /// instead, and a [`Stop::Quiescent`] run completes when this happens.
+    Quiescent,
 }
 
 impl Status {
-    /// The word used in summaries: `completed`, `collision_cap` or `collapse`.
+    /// The word used in summaries: `completed`, `collision_cap`, `collapse` or `quiescent`.
     pub fn word(&self) -> &'static str {
         match self {
             Status::Completed => "completed",
             Status::CollisionCap => "collision_cap",
             Status::Collapse(_) => "collapse",
+            Status::Quiescent => "quiescent",
         }
     }
 }
@@ -521,9 +528,14 @@ impl<M: Model, S: Scheduler<M>, O: Observer> Simulation<M, S, O> {
                 _ => f64::INFINITY,
             };
             let Some((ev, outcome)) = self.execute_next(horizon) else {
-                if let Stop::Time(_) = stop {
-                    let t = (self.time_target(stop) - self.origin.0) - self.origin.1;
-                    self.idle_until(t);
+                match stop {
+                    Stop::Time(_) => {
+                        let t = (self.time_target(stop) - self.origin.0) - self.origin.1;
+                        self.idle_until(t);
+                    }
+                    // The horizon is infinite: no event is left at all.
+                    Stop::Collisions(_) => return Status::Quiescent,
+                    Stop::Quiescent => {}
                 }
                 return Status::Completed;
             };
