@@ -5,8 +5,8 @@ use edmd_core::error::finite;
 use edmd_core::output::{OutputSpec, RestartSpec};
 use edmd_core::runner::{self, Outputs, Request, RunOptions, RunOutput};
 use edmd_core::scene::{
-    all_finite, check_generated_count, explicit_or_generated, from_json, CollapseSpec, RuleChoice,
-    RuleVisitor, SchedulerKind, StopSpec,
+    all_finite, check_count, check_generated_count, explicit_or_generated, from_json, CollapseSpec,
+    RuleChoice, RuleVisitor, SchedulerKind, StopSpec,
 };
 use edmd_core::{CollisionRule, EdmdError, Limits, Result, Stop};
 use rand::Rng as _;
@@ -172,6 +172,11 @@ pub struct Prepared {
     pub restart: Option<RestartSpec>,
 }
 
+/// What a bead takes at least (its record and its queue entry, 64 B; peak RSS over N is
+/// 107–128 B at 10⁵ beads in `docs/performance.md`): a generated count beyond the machine's
+/// memory at this rate is an error before anything is placed.
+const BYTES_PER_BEAD: usize = 64;
+
 impl Scene {
     /// Parses scene JSON (unknown keys are errors).
     pub fn parse(text: &str) -> Result<Self> {
@@ -210,6 +215,9 @@ impl Scene {
                 "dimension",
                 format!("this is the 1D loader, got {}", self.dimension),
             ));
+        }
+        if let Some(g) = &self.generate {
+            check_count(g.count, BYTES_PER_BEAD)?;
         }
         let length = finite(|| "box.length".into(), self.line.length)?;
         if length <= 0.0 {

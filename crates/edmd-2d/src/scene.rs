@@ -9,8 +9,8 @@ use crate::system::System;
 use edmd_core::error::finite;
 use edmd_core::runner::{self, RunOptions, RunOutput};
 use edmd_core::scene::{
-    check_generated_count, explicit_or_generated, from_json, CollapseSpec, RuleChoice, RuleVisitor,
-    SchedulerKind, StopSpec,
+    check_count, check_generated_count, explicit_or_generated, from_json, CollapseSpec, RuleChoice,
+    RuleVisitor, SchedulerKind, StopSpec,
 };
 use edmd_core::{CollisionRule, EdmdError, Limits, Result, Stop};
 use serde::{Deserialize, Serialize};
@@ -145,6 +145,11 @@ fn to_vec2(xs: &[[f64; 2]]) -> Vec<Vec2> {
     xs.iter().map(|p| Vec2::new(p[0], p[1])).collect()
 }
 
+/// What a disc takes at least (peak RSS over N, 156–175 B at 10⁶ discs in
+/// `docs/performance.md`): a generated count beyond the machine's memory at this rate is an
+/// error before anything is placed.
+const BYTES_PER_DISC: usize = 150;
+
 impl Scene {
     /// Parses scene JSON (unknown keys are errors).
     pub fn parse(text: &str) -> Result<Self> {
@@ -175,6 +180,9 @@ impl Scene {
         let start = finite(|| "time".into(), self.time.unwrap_or(0.0))?;
         let boundary = [self.domain.x, self.domain.y];
         let gen = self.generate.as_ref();
+        if let Some(g) = gen {
+            check_count(g.count, BYTES_PER_DISC)?;
+        }
         let size = match (self.domain.size, gen.and_then(|g| g.area_fraction)) {
             (Some(_), Some(_)) => {
                 return Err(EdmdError::scene(

@@ -238,6 +238,10 @@ pub fn command(args: &[String]) -> Result<ExitCode, Failure> {
     let a = parse(args)?;
     let (text, dim, value) = read_scene(&a.scene)?;
     let spec = output_spec(&a, &value)?;
+    // Written at the end: a folder that is not there fails now, not after the run.
+    if let Some(path) = &a.summary {
+        edmd_core::io::check_writable(path)?;
+    }
     let stop = install_signals();
     let mut watch = Watch {
         bar: progress_bar(a.progress, &value),

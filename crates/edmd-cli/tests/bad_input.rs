@@ -122,6 +122,28 @@ fn an_empty_system_is_rejected() {
 }
 
 #[test]
+fn a_count_no_system_can_hold_is_rejected_before_anything_is_placed() {
+    // 2³¹ particles: more than 32-bit particle numbers leave room for. The 2D loader once
+    // searched 10¹² lattice row counts (a hang), and 10⁹ discs were killed by the kernel for
+    // their memory; both now stop at the count.
+    let beads = r#"{"dimension": 1, "box": {"length": 1e13},
+        "generate": {"count": 2147483648, "positions": "random", "velocities": {"uniform": 1.0}},
+        "stop": {"collisions": 10}}"#;
+    assert_rejected(
+        beads,
+        &["generate.count", "2147483648", "a system can hold"],
+    );
+    let discs = r#"{"dimension": 2, "box": {"x": "periodic", "y": "periodic"}, "radius": 1.0,
+        "generate": {"count": 1000000000000, "area_fraction": 0.5, "positions": "hexagonal",
+                     "velocities": {"maxwell": {"temperature": 1}}},
+        "stop": {"collisions": 10}}"#;
+    assert_rejected(
+        discs,
+        &["generate.count", "1000000000000", "a system can hold"],
+    );
+}
+
+#[test]
 fn a_zero_or_negative_box_is_rejected() {
     assert_rejected(&with("box", r#"{"length": 0.0}"#), &["box.length", "> 0"]);
     assert_rejected(&with("box", r#"{"length": -3.0}"#), &["box.length"]);

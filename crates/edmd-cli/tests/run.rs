@@ -83,27 +83,8 @@ fn a_collision_stop_with_outputs_on_discs_at_rest_ends_quiescent_instead_of_runn
             "output": {"thermo": {"file": "thermo.csv", "every": 1.0}}}"#,
     )
     .unwrap();
-    let mut child = Command::new(env!("CARGO_BIN_EXE_edmd"))
-        .args(["run", "rest.json", "--summary", "s.json"])
-        .current_dir(&dir)
-        .stdout(std::process::Stdio::null())
-        .stderr(std::process::Stdio::piped())
-        .spawn()
-        .unwrap();
-    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(60);
-    let status = loop {
-        if let Some(status) = child.try_wait().unwrap() {
-            break status;
-        }
-        if std::time::Instant::now() > deadline {
-            child.kill().unwrap();
-            panic!("`edmd run` on discs at rest still running after 60 s");
-        }
-        std::thread::sleep(std::time::Duration::from_millis(20));
-    };
-    let mut stderr = String::new();
-    std::io::Read::read_to_string(&mut child.stderr.take().unwrap(), &mut stderr).unwrap();
-    assert_eq!(status.code(), Some(3), "{stderr}");
+    let (code, stderr) = run_within(&dir, &["run", "rest.json", "--summary", "s.json"], 60);
+    assert_eq!(code, Some(3), "{stderr}");
     assert!(stderr.contains("no event is left"), "{stderr}");
     let s: serde_json::Value =
         serde_json::from_slice(&std::fs::read(dir.join("s.json")).unwrap()).unwrap();
@@ -112,5 +93,54 @@ fn a_collision_stop_with_outputs_on_discs_at_rest_ends_quiescent_instead_of_runn
     // The header and the one interval it took to find out.
     let rows = std::fs::read_to_string(dir.join("thermo.csv")).unwrap();
     assert_eq!(rows.lines().count(), 2, "{rows}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// Runs `edmd ARGS` in `dir`, killing it and failing if it is not done within `secs` seconds
+/// (for runs that must end at once and would otherwise hang the suite); its exit code and
+/// stderr.
+fn run_within(dir: &std::path::Path, args: &[&str], secs: u64) -> (Option<i32>, String) {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_edmd"))
+        .args(args)
+        .current_dir(dir)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(secs);
+    let status = loop {
+        if let Some(status) = child.try_wait().unwrap() {
+            break status;
+        }
+        if std::time::Instant::now() > deadline {
+            child.kill().unwrap();
+            panic!("`edmd {}` still running after {secs} s", args.join(" "));
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    };
+    let mut stderr = String::new();
+    std::io::Read::read_to_string(&mut child.stderr.take().unwrap(), &mut stderr).unwrap();
+    (status.code(), stderr)
+}
+
+/// A summary or restart file in a folder that is not there is an error before the run (exit
+/// code 1, naming the path), not after it: the run below would take hours.
+#[test]
+fn an_output_written_at_the_end_into_a_missing_folder_fails_before_the_run() {
+    let dir = std::env::temp_dir().join(format!("edmd-nofolder-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(
+        dir.join("long.json"),
+        r#"{"dimension": 1, "box": {"length": 2000.0}, "radius": 0.25,
+            "generate": {"count": 1000, "positions": "random",
+                         "velocities": {"maxwell": {"temperature": 1}}},
+            "stop": {"collisions": 1e12}, "seed": 1}"#,
+    )
+    .unwrap();
+    for flag in ["--summary", "--restart"] {
+        let (code, stderr) = run_within(&dir, &["run", "long.json", flag, "missing/out.json"], 60);
+        assert_eq!(code, Some(1), "{flag}: {stderr}");
+        assert!(stderr.contains("missing/out.json"), "{flag}: {stderr}");
+    }
     std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -94,6 +94,26 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     })
 }
 
+/// Checks at the start of a run that `path` can be written at its end: its temporary file is
+/// created and removed again (nothing for devices and pipes), so that a missing folder or a
+/// read-only one is an error before the run, not after it has computed everything.
+///
+/// ```
+/// let dir = std::env::temp_dir();
+/// assert!(edmd_core::io::check_writable(&dir.join("summary.json")).is_ok());
+/// let e = edmd_core::io::check_writable(&dir.join("no-such-folder/summary.json")).unwrap_err();
+/// assert!(e.to_string().contains("no-such-folder"), "{e}");
+/// ```
+pub fn check_writable(path: &Path) -> Result<()> {
+    let staging = Staging::for_path(path)?;
+    if staging.rename_to.is_none() {
+        return Ok(());
+    }
+    std::fs::File::create(&staging.write).map_err(|e| EdmdError::io(path, &e))?;
+    staging.discard();
+    Ok(())
+}
+
 /// A file written in pieces that appears under its name only when [`AtomicFile::commit`] is
 /// called; dropped uncommitted, it removes its temporary file.
 #[derive(Debug)]

@@ -364,6 +364,9 @@ where
     G: Fn(&O) -> &Tally,
     C: FnOnce(O) -> Result<()>,
 {
+    if let (Some((path, _)), Some(_)) = (&outputs.restart, &outputs.scene) {
+        crate::io::check_writable(path)?;
+    }
     let mut sim = sim;
     let ke0 = sim.model.kinetic_energy();
     let start = sim.time();

@@ -288,6 +288,53 @@ pub fn explicit_or_generated<E: ?Sized, G: ?Sized, X>(
     }
 }
 
+/// The most particles a system can hold: particles are numbered in 32 bits, and the top
+/// values of those serve the engines as markers.
+pub const MAX_PARTICLES: usize = (1 << 31) - 2;
+
+/// Checks a `generate.count` of `n` particles against [`MAX_PARTICLES`] and, where the
+/// machine's memory is known (Linux), against it at `bytes` a particle (a lower bound of what
+/// the engine takes): a count that cannot run is an error naming it, not an abort when memory
+/// runs out or an hour spent placing particles that can never be held.
+///
+/// ```
+/// use edmd_core::scene::check_count;
+/// assert!(check_count(1_000, 150).is_ok());
+/// let e = check_count(1 << 40, 150).unwrap_err().to_string();
+/// assert!(e.contains("generate.count"), "{e}");
+/// ```
+pub fn check_count(n: usize, bytes: usize) -> Result<()> {
+    if n > MAX_PARTICLES {
+        return Err(EdmdError::scene(
+            "generate.count",
+            format!("{n} is more than the {MAX_PARTICLES} particles a system can hold"),
+        ));
+    }
+    let need = n as f64 * bytes as f64;
+    match physical_memory() {
+        Some(have) if need > have as f64 => Err(EdmdError::scene(
+            "generate.count",
+            format!(
+                "{n} particles need at least {:.1} GiB ({bytes} B each), more than the {:.1} GiB \
+                 this machine has",
+                need / GIB,
+                have as f64 / GIB
+            ),
+        )),
+        _ => Ok(()),
+    }
+}
+
+const GIB: f64 = (1u64 << 30) as f64;
+
+/// The machine's physical memory in bytes (`MemTotal` of `/proc/meminfo`), if known.
+fn physical_memory() -> Option<u64> {
+    let info = std::fs::read_to_string("/proc/meminfo").ok()?;
+    let line = info.lines().find(|l| l.starts_with("MemTotal:"))?;
+    let kib: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    kib.checked_mul(1024)
+}
+
 /// `generate.count`, where a `generate` block is given, must be the number of positions.
 pub fn check_generated_count(count: Option<usize>, n: usize) -> Result<()> {
     match count {
@@ -302,6 +349,21 @@ pub fn check_generated_count(count: Option<usize>, n: usize) -> Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_count_beyond_the_machines_memory_is_an_error_naming_both() {
+        // At 4 KiB a particle, one particle more than the memory holds (below the index
+        // limit on any machine up to 8 TiB).
+        let have = physical_memory().expect("Linux reports MemTotal");
+        let bytes = 4096;
+        let n = (have / bytes as u64 + 1) as usize;
+        assert!(check_count(n - 2, bytes).is_ok());
+        let e = check_count(n, bytes).unwrap_err().to_string();
+        assert!(e.contains("generate.count") && e.contains("GiB"), "{e}");
+        let e = check_count(MAX_PARTICLES + 1, 1).unwrap_err().to_string();
+        assert!(e.contains("a system can hold"), "{e}");
+        assert!(check_count(MAX_PARTICLES, 0).is_ok());
+    }
 
     #[test]
     fn stop_needs_exactly_one_condition_and_quiescent_needs_an_open_end() {
