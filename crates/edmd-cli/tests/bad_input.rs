@@ -144,6 +144,29 @@ fn a_count_no_system_can_hold_is_rejected_before_anything_is_placed() {
 }
 
 #[test]
+fn discs_too_fast_for_the_pair_arithmetic_are_rejected_not_reported_as_a_collapse() {
+    // Velocities of 10³⁰⁸ overflowed the squares of the pair times: an elastic gas was
+    // reported as an inelastic collapse at t = 10⁻³⁰⁸.
+    let scene = |v: &str| {
+        format!(
+            r#"{{"dimension": 2, "box": {{"size": [30, 30]}}, "radius": 1.0,
+                "generate": {{"count": 20, "positions": "random", "velocities": {v}}},
+                "stop": {{"collisions": 1000}}, "seed": 1}}"#
+        )
+    };
+    assert_rejected(
+        &scene(r#"{"uniform": [1e308, 1e308]}"#),
+        &["velocities", "too fast for the box", "1e150"],
+    );
+    assert_rejected(
+        &scene(r#"{"maxwell": {"temperature": 1e300}}"#),
+        &["velocities", "too fast for the box"],
+    );
+    let (code, err) = run_scene(&scene(r#"{"maxwell": {"temperature": 1e200}}"#));
+    assert_eq!(code, 0, "{err}");
+}
+
+#[test]
 fn a_zero_or_negative_box_is_rejected() {
     assert_rejected(&with("box", r#"{"length": 0.0}"#), &["box.length", "> 0"]);
     assert_rejected(&with("box", r#"{"length": -3.0}"#), &["box.length"]);
