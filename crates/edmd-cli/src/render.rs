@@ -438,6 +438,18 @@ pub(crate) fn time_arg(flag: &str, v: Option<&String>) -> Result<f64, Failure> {
     Ok(t)
 }
 
+/// The frames' time range `t0 … t1` as resolved (`--from` and `--to`, or the scene's start and
+/// end): an empty one is a usage error, not a single frame at `t0`.
+pub(crate) fn time_range(t0: f64, t1: f64) -> Result<(f64, f64), Failure> {
+    if t1 < t0 {
+        return Err(Failure::Usage(format!(
+            "the frames would run from t = {t0} back to t = {t1}: --from must not be later than \
+             --to (or the scene's end)"
+        )));
+    }
+    Ok((t0, t1))
+}
+
 pub(crate) fn frames_arg(v: Option<&String>) -> Result<usize, Failure> {
     let v = v.ok_or_else(|| Failure::Usage("--frames needs a count".into()))?;
     match v.parse::<usize>() {
@@ -492,11 +504,13 @@ pub fn command(args: &[String]) -> Result<ExitCode, Failure> {
     let (text, dim, value) = read_scene(&scene)?;
     let start = scene_start(&value);
     if let Some(gif) = &animate {
-        let t0 = from.unwrap_or(start);
-        let t1 = match to {
-            Some(t) => t,
-            None => scene_end(&text, dim, &value)?,
-        };
+        let (t0, t1) = time_range(
+            from.unwrap_or(start),
+            match to {
+                Some(t) => t,
+                None => scene_end(&text, dim, &value)?,
+            },
+        )?;
         let fs = frames_at(&text, dim, &spread(t0, t1, frames.unwrap_or(100)))?;
         let vmax = max_speed(&fs);
         let canvases: Vec<Canvas> = fs.iter().map(|f| raster(f, vmax, 640)).collect();
@@ -518,11 +532,13 @@ pub fn command(args: &[String]) -> Result<ExitCode, Failure> {
             if dim != 1 {
                 return Err(Failure::Usage("--spacetime is for 1D scenes".into()));
             }
-            let t0 = from.unwrap_or(start);
-            let t1 = match to {
-                Some(t) => t,
-                None => scene_end(&text, dim, &value)?,
-            };
+            let (t0, t1) = time_range(
+                from.unwrap_or(start),
+                match to {
+                    Some(t) => t,
+                    None => scene_end(&text, dim, &value)?,
+                },
+            )?;
             let fs = frames_at(&text, dim, &spread(t0, t1, frames.unwrap_or(600)))?;
             if svg_out {
                 save(out, spacetime_svg(&fs).as_bytes())?;

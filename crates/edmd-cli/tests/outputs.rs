@@ -641,6 +641,39 @@ fn render_draws_pngs_svgs_space_time_and_gifs_of_1d_scenes() {
     std::fs::remove_dir_all(&d).unwrap();
 }
 
+/// Frames from a later time back to an earlier one are a usage error naming the range, not a
+/// single frame at the start time (which `--from 5 --to 1` gave, exit code 0).
+#[test]
+fn an_empty_time_range_for_frames_is_a_usage_error() {
+    let d = dir("range");
+    let fig = repo("scenes/fig1.json");
+    for args in [
+        vec![
+            "render",
+            &fig,
+            "--animate",
+            "a.gif",
+            "--from",
+            "5",
+            "--to",
+            "1",
+        ],
+        // The scene stops at t = 100.
+        vec!["render", &fig, "--animate", "a.gif", "--from", "200"],
+        vec!["view", &fig, "-o", "v.html", "--from", "5", "--to", "1"],
+    ] {
+        let out = edmd(&args, &d);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+        assert!(
+            err.contains("--from must not be later than"),
+            "{args:?}: {err}"
+        );
+        assert!(!d.join("a.gif").exists() && !d.join("v.html").exists());
+    }
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
 #[test]
 fn view_writes_one_self_contained_page() {
     let d = dir("view");
