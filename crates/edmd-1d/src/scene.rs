@@ -247,9 +247,20 @@ impl Scene {
             o.validate()?;
         }
         match &self.restart {
-            // Positions at different clocks need not be ordered: a restart file is checked for
-            // its shape, not for overlaps.
-            Some(r) => r.validate(positions.len())?,
+            // Positions at different clocks need not be ordered: order, overlaps and the box are
+            // judged where the beads are at the restart time, to the contact tolerance of a state
+            // written at a collision (beads in contact to a few ulps).
+            Some(r) => {
+                r.validate(positions.len())?;
+                let at_now: Vec<f64> = positions
+                    .iter()
+                    .zip(&velocities)
+                    .zip(&r.clocks)
+                    .map(|((x, v), t)| x + v * (r.now - t))
+                    .collect();
+                let reach = radius * (1.0 - RESTART_TOLERANCE);
+                check_state(&at_now, &velocities, ends, reach, length)?;
+            }
             None => check_state(&positions, &velocities, ends, radius, length)?,
         }
         let n = positions.len();
@@ -405,6 +416,10 @@ fn generate_positions(
         }
     }
 }
+
+/// Relative tolerance of a restart's contacts and walls, as in 2D
+/// (`edmd_2d::CONTACT_TOLERANCE`): beads closer than σ (1 − 10⁻⁹) overlap.
+const RESTART_TOLERANCE: f64 = 1e-9;
 
 /// Checks order, overlaps and the box.
 fn check_state(

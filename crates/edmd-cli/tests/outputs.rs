@@ -293,6 +293,47 @@ fn a_collisions_stop_continues_with_the_collisions_left() {
     std::fs::remove_dir_all(&d).unwrap();
 }
 
+/// A restart file edited by hand is judged where its beads are at the restart time: a clock
+/// after that time, or clocks that put beads through each other there, are errors naming them
+/// (the 1D loader once ran such files as they were).
+#[test]
+fn a_restart_with_clocks_that_contradict_it_is_rejected() {
+    let d = dir("tampered");
+    let box_scene = repo("scenes/chain-box.json");
+    let args = [
+        "run",
+        &box_scene,
+        "-q",
+        "--until",
+        "50",
+        "--restart",
+        "mid.json",
+    ];
+    ok(&edmd(&args, &d));
+    let mid = json(&d.join("mid.json"));
+    ok(&edmd(&["run", "mid.json", "-q", "--until", "60"], &d));
+    let now = mid["restart"]["now"].as_f64().unwrap();
+    let edited = |k: usize, clock: f64, words: &[&str]| {
+        let mut m = mid.clone();
+        m["restart"]["clocks"][k] = clock.into();
+        std::fs::write(d.join("bad.json"), m.to_string()).unwrap();
+        let out = edmd(&["run", "bad.json", "-q", "--until", "60"], &d);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "clock {clock}: {err}");
+        for w in words {
+            assert!(err.contains(w), "clock {clock}: `{w}` missing from {err}");
+        }
+    };
+    edited(
+        0,
+        now + 1.0,
+        &["restart.clocks[0]", "lies after the restart time"],
+    );
+    // Bead 0 wound back by 10⁶: at the restart time it is far beyond its neighbours.
+    edited(0, now - 1e6, &["bead 1", "positions must increase"]);
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
 #[test]
 fn sigint_writes_a_checkpoint_and_the_outputs_so_far() {
     let d = dir("sigint");

@@ -422,6 +422,13 @@ impl RestartSpec {
             ));
         }
         crate::scene::all_finite("restart.clocks", self.clocks.iter().copied())?;
+        // A particle's clock is the time of its position: never later than the restart's.
+        if let Some((k, &t)) = self.clocks.iter().enumerate().find(|(_, &t)| t > self.now) {
+            return Err(EdmdError::scene(
+                format!("restart.clocks[{k}]"),
+                format!("clock {t} lies after the restart time {}", self.now),
+            ));
+        }
         if let Some(h) = &self.history {
             if h.len() != n {
                 return Err(EdmdError::scene(
