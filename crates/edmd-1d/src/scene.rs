@@ -252,12 +252,18 @@ impl Scene {
             // written at a collision (beads in contact to a few ulps).
             Some(r) => {
                 r.validate(positions.len())?;
-                let at_now: Vec<f64> = positions
+                let mut at_now: Vec<f64> = positions
                     .iter()
                     .zip(&velocities)
                     .zip(&r.clocks)
                     .map(|((x, v), t)| x + v * (r.now - t))
                     .collect();
+                // A ring's beads are stored unwrapped from the first, which may have gone round
+                // since its clock: all are shifted by the whole laps that bring it into [0, L).
+                if let (Ends::Periodic, Some(&x0)) = (ends, at_now.first()) {
+                    let laps = (x0 / length).floor() * length;
+                    at_now.iter_mut().for_each(|x| *x -= laps);
+                }
                 let reach = radius * (1.0 - RESTART_TOLERANCE);
                 check_state(&at_now, &velocities, ends, reach, length)?;
             }

@@ -86,6 +86,24 @@ fn a_restart_continues_the_run_bit_for_bit() {
     }
 }
 
+/// An elastic ring drifting at ~8 a unit time: at the restart the beads are stored unwrapped
+/// from the first, which has gone round the ring sixteen times (x ≈ 135 on a ring of 8); the
+/// restart's check must take that as the same ring (it once did not).
+#[test]
+fn a_ring_restart_continues_the_run_bit_for_bit() {
+    let ring = r#"{
+      "dimension": 1,
+      "box": {"length": 8.0, "periodic": true},
+      "radius": 0.25,
+      "positions": [0.5, 1.5, 2.5, 3.5, 4.5, 5.5, 6.5, 7.5],
+      "velocities": [11.25, 1.5, 8.25, 5.25, 14.25, 3.0, 12.0, 6.75],
+      "stop": {"time": 40.0}
+    }"#;
+    for scheduler in ["queue", "calendar", "all-pairs"] {
+        restart_with(ring, scheduler, false);
+    }
+}
+
 #[test]
 fn a_two_dimensional_restart_continues_the_run_bit_for_bit() {
     for scheduler in ["queue", "heap", "calendar", "ladder", "auto", "all-pairs"] {
