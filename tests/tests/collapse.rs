@@ -22,7 +22,8 @@ fn unregularised_column_stops_with_status_collapse_naming_time_and_particles() {
     let s = &out.summary;
     assert_eq!(s["status"], "collapse");
     let msg = s["message"].as_str().expect("a message");
-    assert!(msg.starts_with("inelastic collapse at t = "), "{msg}");
+    assert!(msg.starts_with("collapse at t = "), "{msg}");
+    assert!(msg.contains("an inelastic collapse"), "{msg}");
     let particles = s["collapse_particles"].as_array().expect("particles");
     assert!(!particles.is_empty());
     // The collapse happens next to the wall: the most active beads are among the first ten.

@@ -505,7 +505,7 @@ fn three_free_particles_collapse_only_below_7_minus_4_sqrt3() {
         // The middle bead is sandwiched; the message names it and the time.
         assert_eq!(info.particles.first(), Some(&1), "e = {e}: {info:?}");
         let msg = info.to_string();
-        assert!(msg.contains("inelastic collapse at t = "), "{msg}");
+        assert!(msg.starts_with("collapse at t = "), "{msg}");
         assert!(n < 100, "e = {e}: detected only after {n} collisions");
     }
     for e in [0.075, 0.1, 0.3, 0.9] {
