@@ -450,6 +450,23 @@ pub(crate) fn time_range(t0: f64, t1: f64) -> Result<(f64, f64), Failure> {
     Ok((t0, t1))
 }
 
+/// The frames' time range of a scene: `--from` (or the scene's start) to `--to` (or the
+/// scene's end), checked by [`time_range`].
+pub(crate) fn frame_range(
+    from: Option<f64>,
+    to: Option<f64>,
+    text: &str,
+    dim: u64,
+    value: &Value,
+) -> Result<(f64, f64), Failure> {
+    let t0 = from.unwrap_or(scene_start(value));
+    let t1 = match to {
+        Some(t) => t,
+        None => scene_end(text, dim, value)?,
+    };
+    time_range(t0, t1)
+}
+
 pub(crate) fn frames_arg(v: Option<&String>) -> Result<usize, Failure> {
     let v = v.ok_or_else(|| Failure::Usage("--frames needs a count".into()))?;
     match v.parse::<usize>() {
@@ -504,13 +521,7 @@ pub fn command(args: &[String]) -> Result<ExitCode, Failure> {
     let (text, dim, value) = read_scene(&scene)?;
     let start = scene_start(&value);
     if let Some(gif) = &animate {
-        let (t0, t1) = time_range(
-            from.unwrap_or(start),
-            match to {
-                Some(t) => t,
-                None => scene_end(&text, dim, &value)?,
-            },
-        )?;
+        let (t0, t1) = frame_range(from, to, &text, dim, &value)?;
         let fs = frames_at(&text, dim, &spread(t0, t1, frames.unwrap_or(100)))?;
         let vmax = max_speed(&fs);
         let canvases: Vec<Canvas> = fs.iter().map(|f| raster(f, vmax, 640)).collect();
@@ -532,13 +543,7 @@ pub fn command(args: &[String]) -> Result<ExitCode, Failure> {
             if dim != 1 {
                 return Err(Failure::Usage("--spacetime is for 1D scenes".into()));
             }
-            let (t0, t1) = time_range(
-                from.unwrap_or(start),
-                match to {
-                    Some(t) => t,
-                    None => scene_end(&text, dim, &value)?,
-                },
-            )?;
+            let (t0, t1) = frame_range(from, to, &text, dim, &value)?;
             let fs = frames_at(&text, dim, &spread(t0, t1, frames.unwrap_or(600)))?;
             if svg_out {
                 save(out, spacetime_svg(&fs).as_bytes())?;

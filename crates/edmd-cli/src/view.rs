@@ -6,7 +6,7 @@
 //! data-playing=…>`, so a headless browser can check that it plays. Opening the page with
 //! `#play` presses play on load (what the Chromium test does).
 
-use crate::render::{frames_arg, frames_at, scene_end, scene_start, spread, time_arg, time_range};
+use crate::render::{frame_range, frames_arg, frames_at, spread, time_arg, time_range};
 use crate::{read_scene, Failure};
 use edmd_core::output::Frame;
 use edmd_core::EdmdError;
@@ -112,13 +112,7 @@ pub fn command(args: &[String]) -> Result<ExitCode, Failure> {
         fs
     } else {
         let (text, dim, value) = read_scene(&input)?;
-        let (t0, t1) = time_range(
-            from.unwrap_or(scene_start(&value)),
-            match to {
-                Some(t) => t,
-                None => scene_end(&text, dim, &value)?,
-            },
-        )?;
+        let (t0, t1) = frame_range(from, to, &text, dim, &value)?;
         frames_at(&text, dim, &spread(t0, t1, count.unwrap_or(300)))?
     };
     if frames.is_empty() {
