@@ -464,6 +464,7 @@ where
                     end = Some(Status::Quiescent);
                 }
             }
+            // Segments stop on a time or on quiescence, never on a collision count.
             Status::Quiescent => end = Some(st),
         }
         if let Some(m) = monitor.as_deref_mut() {

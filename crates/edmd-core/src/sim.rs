@@ -45,7 +45,7 @@ pub enum Status {
     Completed,
     /// The safety cap on collisions was reached first.
     CollisionCap,
-    /// The event rate ran away: inelastic collapse.
+    /// The event rate ran away: inelastic collapse, or particles with no room to move.
     Collapse(CollapseInfo),
     /// No event was left before a [`Stop::Collisions`] count: every pair is separating and
     /// nothing is heading for a wall or a cell face, so no collision will ever happen again
