@@ -135,6 +135,68 @@ fn output_spec(a: &RunArgs, scene: &Value) -> Result<OutputSpec, Failure> {
     Ok(o)
 }
 
+/// No two outputs may name one file (the second to finish replaced the first, or both wrote
+/// one temporary file and the run ended in a confusing error), and none may name the scene
+/// being run but the restart file, a scene that continues it (`--restart` over the scene runs
+/// a scene in steps). Devices and pipes (`/dev/null`) may take any number.
+fn check_distinct(a: &RunArgs, spec: &OutputSpec) -> Result<(), Failure> {
+    let mut files: Vec<(String, &Path)> = Vec::new();
+    if let Some(p) = &a.summary {
+        files.push(("the summary".into(), p));
+    }
+    if let Some(p) = &spec.events {
+        files.push(("the collision log".into(), p));
+    }
+    for t in &spec.trajectory {
+        files.push(("a trajectory".into(), &t.file));
+    }
+    if let Some(t) = &spec.thermo {
+        files.push(("the thermo log".into(), &t.file));
+    }
+    let scene = identity(&a.scene);
+    for (what, p) in &files {
+        if identity(p) == scene {
+            return Err(Failure::Usage(format!(
+                "{what} would overwrite the scene {}: name another file",
+                p.display()
+            )));
+        }
+    }
+    // The checkpoint is written (on SIGINT or SIGTERM) only where no restart file is.
+    let checkpoint = a
+        .checkpoint
+        .clone()
+        .unwrap_or_else(|| default_checkpoint(&a.scene));
+    match &spec.restart {
+        Some(r) => files.push(("the restart file".into(), &r.file)),
+        None => files.push(("the checkpoint".into(), &checkpoint)),
+    }
+    let regular = |p: &Path| std::fs::metadata(p).map_or(true, |m| m.is_file());
+    for (k, (what, p)) in files.iter().enumerate() {
+        if let Some((other, _)) = files[..k]
+            .iter()
+            .find(|(_, q)| regular(p) && identity(q) == identity(p))
+        {
+            return Err(Failure::Usage(format!(
+                "{other} and {what} are both {}: each output needs a file of its own",
+                p.display()
+            )));
+        }
+    }
+    Ok(())
+}
+
+/// A path as the file it names: its folder resolved (links, `..`), so that two spellings of
+/// one file compare equal; as given when the folder does not exist.
+fn identity(p: &Path) -> PathBuf {
+    let name = p.file_name().map(PathBuf::from).unwrap_or_default();
+    let dir = match p.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    std::fs::canonicalize(&dir).map_or_else(|_| p.to_path_buf(), |d| d.join(name))
+}
+
 /// Opens the trajectory files of `spec` as samplers.
 pub fn samplers(spec: &OutputSpec) -> Result<Vec<Sampler<'static>>, Failure> {
     let mut out = Vec::new();
@@ -238,6 +300,7 @@ pub fn command(args: &[String]) -> Result<ExitCode, Failure> {
     let a = parse(args)?;
     let (text, dim, value) = read_scene(&a.scene)?;
     let spec = output_spec(&a, &value)?;
+    check_distinct(&a, &spec)?;
     // Written at the end: a folder that is not there fails now, not after the run.
     if let Some(path) = &a.summary {
         edmd_core::io::check_writable(path)?;

@@ -657,6 +657,71 @@ fn output_key_in_the_scene_and_bad_output_settings() {
     std::fs::remove_dir_all(&d).unwrap();
 }
 
+/// Two outputs naming one file lost one of them (the collision log under the summary, or both
+/// trajectories and the thermo log through one temporary file, with a confusing error after
+/// the run), and a summary named as the scene replaced the scene: each is refused before the
+/// run (exit code 2), while a restart over the scene (a run in steps) and any number of
+/// outputs to /dev/null stay allowed.
+#[test]
+fn outputs_naming_one_file_or_the_scene_are_refused_before_the_run() {
+    let d = dir("distinct");
+    std::fs::copy(repo("scenes/chain-box.json"), d.join("box.json")).unwrap();
+    for (args, words) in [
+        (
+            vec!["--summary", "out.x", "--events", "out.x"],
+            "the summary and the collision log are both out.x",
+        ),
+        (
+            vec!["--xyz", "t.xyz", "--every", "100", "--thermo", "t.xyz"],
+            "a trajectory and the thermo log are both t.xyz",
+        ),
+        (
+            vec!["--summary", "./box.json"],
+            "the summary would overwrite the scene",
+        ),
+        (
+            vec!["--summary", "s.json", "--restart", "s.json"],
+            "the summary and the restart file are both s.json",
+        ),
+        (
+            vec!["--thermo", "box.checkpoint.json", "--thermo-every", "100"],
+            "the thermo log and the checkpoint are both",
+        ),
+    ] {
+        let mut all = vec!["run", "box.json", "-q"];
+        all.extend(&args);
+        let out = edmd(&all, &d);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(words), "{args:?}: {err}");
+    }
+    // Nothing was written, and the scene is still the scene.
+    for f in ["out.x", "t.xyz", "s.json", "box.checkpoint.json"] {
+        assert!(!d.join(f).exists(), "{f}");
+    }
+    assert_eq!(
+        json(&d.join("box.json")),
+        json(Path::new(&repo("scenes/chain-box.json")))
+    );
+    let steps = [
+        "run",
+        "box.json",
+        "-q",
+        "--until",
+        "10",
+        "--restart",
+        "box.json",
+    ];
+    ok(&edmd(&steps, &d));
+    assert!(json(&d.join("box.json")).get("restart").is_some());
+    let null = ["--summary", "/dev/null", "--events", "/dev/null"];
+    ok(&edmd(
+        &[&["run", "box.json", "-q"][..], &null[..]].concat(),
+        &d,
+    ));
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
 #[test]
 fn render_draws_pngs_svgs_space_time_and_gifs_of_1d_scenes() {
     let d = dir("render");
