@@ -53,25 +53,33 @@ fn parse(args: &[String]) -> Result<RunArgs, Failure> {
     };
     let mut scene = None;
     let mut it = args.iter();
+    // An option given twice is a mistake, not a choice of the last one.
+    fn once<T>(slot: &mut Option<T>, flag: &str, value: T) -> Result<(), Failure> {
+        match slot.replace(value) {
+            Some(_) => Err(Failure::Usage(format!("{flag} is given twice"))),
+            None => Ok(()),
+        }
+    }
     while let Some(flag) = it.next() {
         let mut file = |flag: &str| {
             it.next()
                 .map(PathBuf::from)
                 .ok_or_else(|| Failure::Usage(format!("{flag} needs a file name")))
         };
-        match flag.as_str() {
-            "--summary" => a.summary = Some(file("--summary")?),
-            "--events" => a.events = Some(file("--events")?),
-            "--xyz" => a.xyz = Some(file("--xyz")?),
-            "--gsd" => a.gsd = Some(file("--gsd")?),
-            "--thermo" => a.thermo = Some(file("--thermo")?),
-            "--restart" => a.restart = Some(file("--restart")?),
-            "--checkpoint" => a.checkpoint = Some(file("--checkpoint")?),
-            "--every" => a.every = Some(number("--every", it.next())?),
-            "--thermo-every" => a.thermo_every = Some(number("--thermo-every", it.next())?),
-            "--restart-every" => a.restart_every = Some(number("--restart-every", it.next())?),
+        let f = flag.as_str();
+        match f {
+            "--summary" => once(&mut a.summary, f, file(f)?)?,
+            "--events" => once(&mut a.events, f, file(f)?)?,
+            "--xyz" => once(&mut a.xyz, f, file(f)?)?,
+            "--gsd" => once(&mut a.gsd, f, file(f)?)?,
+            "--thermo" => once(&mut a.thermo, f, file(f)?)?,
+            "--restart" => once(&mut a.restart, f, file(f)?)?,
+            "--checkpoint" => once(&mut a.checkpoint, f, file(f)?)?,
+            "--every" => once(&mut a.every, f, number(f, it.next())?)?,
+            "--thermo-every" => once(&mut a.thermo_every, f, number(f, it.next())?)?,
+            "--restart-every" => once(&mut a.restart_every, f, number(f, it.next())?)?,
             "--no-progress" => a.progress = false,
-            "--until" => a.until = Some(crate::render::time_arg("--until", it.next())?),
+            "--until" => once(&mut a.until, f, crate::render::time_arg(f, it.next())?)?,
             "--quiet" | "-q" => {
                 a.quiet = true;
                 a.progress = false;

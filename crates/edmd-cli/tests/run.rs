@@ -144,3 +144,24 @@ fn an_output_written_at_the_end_into_a_missing_folder_fails_before_the_run() {
     }
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// An option given twice is refused (exit code 2, naming it): the last of two `--summary`
+/// files used to win without a word.
+#[test]
+fn an_option_given_twice_is_a_usage_error() {
+    let scene = concat!(env!("CARGO_MANIFEST_DIR"), "/../../scenes/chain-box.json");
+    for (args, flag) in [
+        (["--summary", "a.json", "--summary", "b.json"], "--summary"),
+        (["--until", "5", "--until", "6"], "--until"),
+    ] {
+        let out = Command::new(env!("CARGO_BIN_EXE_edmd"))
+            .args(["run", scene, "-q"])
+            .args(args)
+            .current_dir(std::env::temp_dir())
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{err}");
+        assert!(err.contains(&format!("{flag} is given twice")), "{err}");
+    }
+}
