@@ -357,3 +357,33 @@ fn a_velocity_perturbed_by_1e_minus_15_grows_exponentially_while_an_exact_copy_s
     );
     assert!(d20 > 1e-6 && d20 < 0.1, "δ(20) = {d20:e}");
 }
+
+/// At restitution 0 a pair leaves its collision touching with a normal velocity of a few ulps;
+/// where that left it approaching, it collided again at once with a kick below the velocities'
+/// last bits, which changed nothing: the same collision for ever. Under a stop at 10⁵
+/// collisions this dilute gas (the cooling scene at e = 0) reported `completed` after 99 984
+/// collisions of discs 14 and 109 at t = 0.2389; it is now a collapse report naming the pair
+/// within two windows of events.
+#[test]
+fn a_plastic_pair_stuck_below_round_off_is_reported_not_counted() {
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../scenes/disc-cooling.json"
+    ))
+    .unwrap()
+    .replace(r#""restitution": 0.9"#, r#""restitution": 0"#);
+    assert!(text.contains(r#""restitution": 0,"#));
+    let out = edmd_2d::run_scene(&text, None).unwrap();
+    let Status::Collapse(info) = &out.status else {
+        panic!("expected a collapse report, got {:?}", out.status);
+    };
+    let mut named = info.particles.clone();
+    named.sort_unstable();
+    assert_eq!(named, [14, 109], "{info:?}");
+    assert_eq!(info.span, 0.0);
+    assert!(
+        out.counts.pair < 10_000,
+        "{} pair collisions",
+        out.counts.pair
+    );
+}

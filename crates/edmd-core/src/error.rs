@@ -54,9 +54,10 @@ pub enum EdmdError {
         message: String,
     },
     /// The event rate ran away: infinitely many collisions in finite time. Inelastic collapse,
-    /// or particles packed with no room to move (an elastic gas can do that too: rods filling
-    /// their line, a disc as wide as its box), so the message names neither alone.
-    #[error("collapse at t = {time}: {window} events advanced time by only {span:e} (infinitely many collisions in finite time: an inelastic collapse, or particles with no room to move); most active particles {particles:?}")]
+    /// particles packed with no room to move (an elastic gas can do that too: rods filling
+    /// their line, a disc as wide as its box), or one collision that changes nothing repeated
+    /// (a contact below round-off), so the message names none alone.
+    #[error("collapse at t = {time}: {window} events advanced time by only {span:e} (infinitely many collisions in finite time: an inelastic collapse, particles with no room to move, or a contact below round-off); most active particles {particles:?}")]
     Collapse {
         /// Simulation time at detection.
         time: f64,

@@ -121,7 +121,10 @@ impl Counts {
 ///   and `zero_limit` = N(N + 1)/2 + N such events in a row (at least one window, at most
 ///   2²⁴) mean time has stopped: that many is more than any legitimate cascade of simultaneous
 ///   events (an elastic column of N beads in contact hitting a wall carries out N(N + 1)/2
-///   collisions at one instant), so only a collapse or a box packed solid gets there.
+///   collisions at one instant), so only a collapse or a box packed solid gets there. A
+///   window at one instant whose last [`RECENT`] events are one event repeated is a stall at
+///   once: a collision that changed nothing (a contact below round-off) and will repeat for
+///   ever.
 /// - Per particle (only for a model that can lose energy, [`Model::dissipative`]: an
 ///   elastic one cannot collapse and pays nothing for it) it follows the intervals between
 ///   its collisions. A run of at least [`STREAK`]
@@ -280,12 +283,23 @@ impl CollapseDetector {
         let frozen = span <= 64.0 * f64::EPSILON * now.abs();
         self.frozen = if frozen { self.frozen + self.window } else { 0 };
         let shrunk = !frozen && self.last_span.is_finite() && span < 1e-12 * self.last_span;
-        let stalled = shrunk || self.frozen >= self.zero_limit;
+        // One event repeated through a whole window at one instant is a collision that changes
+        // nothing (a contact below round-off: restitution 0 leaves a pair touching with a
+        // normal velocity of a few ulps, and its kick is below the velocities' last bits), which
+        // would repeat for ever: no cascade of simultaneous events is one pair over and over.
+        let stuck = frozen && self.recent_is_one_event();
+        let stalled = shrunk || stuck || self.frozen >= self.zero_limit;
         self.count = 0;
         self.start = now;
         self.last_span = span;
         let events = if shrunk { self.window } else { self.frozen };
         stalled.then_some((events, span))
+    }
+
+    /// Whether the last [`RECENT`] events recorded are one and the same (their particles).
+    fn recent_is_one_event(&self) -> bool {
+        let first = [self.recent[0], self.recent[1]];
+        first[0] != u32::MAX && self.recent.chunks_exact(2).all(|e| e == first)
     }
 
     fn culprits(&self) -> Vec<usize> {
