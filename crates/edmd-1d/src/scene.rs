@@ -451,6 +451,7 @@ fn check_state(
             ),
         ));
     }
+    edmd_core::scene::check_scale(velocities.iter().map(|v| v * v), length, "length")?;
     let sigma = 2.0 * radius;
     for k in 1..n {
         let (a, b) = (positions[k - 1], positions[k]);
@@ -480,6 +481,16 @@ fn check_state(
                     i: 0,
                     detail: format!("x = {x0}, the first bead of a ring must lie in [0, {length})"),
                 });
+            }
+            // One bead meets only its own image, a ring's length away: it must fit.
+            if n == 1 && length < sigma {
+                return Err(EdmdError::scene(
+                    "radius",
+                    format!(
+                        "a bead of diameter {sigma} does not fit on a ring of length {length}: \
+                         it would overlap itself"
+                    ),
+                ));
             }
             let last = positions[n - 1];
             if n > 1 && (x0 + length) - last < sigma {

@@ -9,11 +9,6 @@ use edmd_core::{EdmdError, Result};
 /// restart from them must not be refused.
 pub const CONTACT_TOLERANCE: f64 = 1e-9;
 
-/// The largest product of the box's diagonal and twice the speed scale a system may have: a
-/// pair time squares separations and relative velocities (|d|², |u|², (d·u)², each at most
-/// this squared, 10³⁰⁰, with room for their sums below `f64::MAX`, 1.8 × 10³⁰⁸).
-pub const SCALE_LIMIT: f64 = 1e150;
-
 /// Discs of one radius and mass in a box, with their initial positions and velocities.
 #[derive(Debug, Clone, PartialEq)]
 pub struct System {
@@ -108,33 +103,15 @@ impl System {
         Ok(())
     }
 
-    /// Checks that the pair arithmetic stays finite for the whole run ([`SCALE_LIMIT`]): no
-    /// disc ever moves faster than the speed of all the kinetic energy, √(Σ|v|²) (collisions
-    /// share it out or lose it), and no separation is longer than the box's diagonal. Beyond
-    /// that the squares overflow and the run would report an inelastic collapse of an elastic
-    /// gas (velocities of 10³⁰⁸ did).
+    /// Checks that the pair arithmetic stays finite for the whole run
+    /// ([`edmd_core::scene::check_scale`], the box's diagonal the longest separation).
     fn check_scale(&self) -> Result<()> {
-        let speed = self
-            .velocities
-            .iter()
-            .map(|v| v.norm_squared())
-            .sum::<f64>()
-            .sqrt();
         let [lx, ly] = self.domain.size;
-        let diagonal = lx.hypot(ly);
-        let scale = 2.0 * speed * diagonal.max(1.0);
-        if scale < SCALE_LIMIT && diagonal < SCALE_LIMIT {
-            return Ok(());
-        }
-        Err(EdmdError::scene(
-            "velocities",
-            format!(
-                "too fast for the box: the speed of all the kinetic energy, √Σ|v|² = {speed:e} \
-                 (the fastest any disc can become), and the box's diagonal {diagonal:e} make \
-                 2 × speed × diagonal = {scale:e}; it and the diagonal must stay below \
-                 {SCALE_LIMIT:e} for the squares in the collision times to be finite"
-            ),
-        ))
+        edmd_core::scene::check_scale(
+            self.velocities.iter().map(|v| v.norm_squared()),
+            lx.hypot(ly),
+            "diagonal",
+        )
     }
 
     /// Area fraction N π R² / (Lx Ly).

@@ -167,6 +167,40 @@ fn discs_too_fast_for_the_pair_arithmetic_are_rejected_not_reported_as_a_collaps
 }
 
 #[test]
+fn beads_too_fast_for_the_energies_are_rejected_not_run_to_a_nan() {
+    // Velocities of 10³⁰⁸ ran to "completed" with a kinetic energy of NaN, as did 10²⁰⁰ on a
+    // line 10³⁰⁸ long.
+    assert_rejected(
+        &with("velocities", "[1e308, -1e308]"),
+        &["velocities", "too fast for the box", "length", "1e150"],
+    );
+    let long = with(
+        "box",
+        r#"{"length": 1e308, "left": "wall", "right": "open"}"#,
+    );
+    assert_rejected(&long, &["velocities", "too fast for the box"]);
+    let (code, err) = run_scene(&with("velocities", "[-1e100, -1e100]"));
+    assert_eq!(code, 0, "{err}");
+}
+
+#[test]
+fn a_lone_bead_longer_than_its_ring_is_rejected() {
+    // One bead of diameter 1.5 on a ring of length 1 ran, with a packing fraction of 1.5.
+    let ring = |radius: &str| {
+        format!(
+            r#"{{"dimension": 1, "box": {{"length": 1.0, "periodic": true}}, "radius": {radius},
+                "positions": [0.5], "velocities": [1.0], "stop": {{"time": 10}}}}"#
+        )
+    };
+    assert_rejected(
+        &ring("0.75"),
+        &["radius", "diameter 1.5", "ring of length 1"],
+    );
+    let (code, err) = run_scene(&ring("0.5"));
+    assert_eq!(code, 0, "{err}");
+}
+
+#[test]
 fn a_zero_or_negative_box_is_rejected() {
     assert_rejected(&with("box", r#"{"length": 0.0}"#), &["box.length", "> 0"]);
     assert_rejected(&with("box", r#"{"length": -3.0}"#), &["box.length"]);

@@ -335,6 +335,47 @@ fn physical_memory() -> Option<u64> {
     kib.checked_mul(1024)
 }
 
+/// The largest product of the box's extent and twice the speed scale a system may have: a
+/// pair time squares separations and relative velocities (|d|², |u|², (d·u)², each at most
+/// this squared, 10³⁰⁰, with room for their sums below `f64::MAX`, 1.8 × 10³⁰⁸), and the
+/// kinetic energy squares the speeds.
+pub const SCALE_LIMIT: f64 = 1e150;
+
+/// Checks that a system's arithmetic stays finite for the whole run ([`SCALE_LIMIT`]): no
+/// particle ever moves faster than the speed of all the kinetic energy, √(Σ|v|²) (equal-mass
+/// collisions share it out or lose it), and no separation is longer than the box's `extent`
+/// (its diagonal, or a line's length), named `extent_name`. Beyond that the squares overflow:
+/// 2D velocities of 10³⁰⁸ were reported as an inelastic collapse of an elastic gas, and a 1D
+/// chain as a completed run with a kinetic energy of NaN.
+///
+/// ```
+/// use edmd_core::scene::check_scale;
+/// assert!(check_scale([1.0, -2.0].iter().map(|v| v * v), 10.0, "length").is_ok());
+/// let e = check_scale([1e308].iter().map(|v| v * v), 10.0, "length").unwrap_err();
+/// assert!(e.to_string().contains("too fast for the box"), "{e}");
+/// assert!(check_scale([1.0].into_iter(), 1e200, "length").is_err());
+/// ```
+pub fn check_scale(
+    speeds_squared: impl IntoIterator<Item = f64>,
+    extent: f64,
+    extent_name: &str,
+) -> Result<()> {
+    let speed = speeds_squared.into_iter().sum::<f64>().sqrt();
+    let scale = 2.0 * speed * extent.max(1.0);
+    if scale < SCALE_LIMIT && extent < SCALE_LIMIT {
+        return Ok(());
+    }
+    Err(EdmdError::scene(
+        "velocities",
+        format!(
+            "too fast for the box: the speed of all the kinetic energy, √Σ|v|² = {speed:e} \
+             (the fastest any particle can become), and the box's {extent_name} {extent:e} make \
+             2 × speed × {extent_name} = {scale:e}; it and the {extent_name} must stay below \
+             {SCALE_LIMIT:e} for the squares in the energies and collision times to be finite"
+        ),
+    ))
+}
+
 /// `generate.count`, where a `generate` block is given, must be the number of positions.
 pub fn check_generated_count(count: Option<usize>, n: usize) -> Result<()> {
     match count {
