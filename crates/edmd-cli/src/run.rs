@@ -275,12 +275,21 @@ fn progress_bar(enabled: bool, scene: &Value) -> Option<ProgressBar> {
     Some(bar)
 }
 
-/// SIGINT and SIGTERM set the flag; the run stops at its next look (a few ms).
+/// SIGINT and SIGTERM set the flag; the run stops at its next look (a few ms) and writes what
+/// it has. The flag is only looked at once the event loop runs, so a signal during a long
+/// set-up (placing 10⁸ discs takes minutes) would wait for it: a second signal, when the first
+/// is still pending, exits at once with code 130, writing nothing (temporary files of outputs
+/// already opened may stay behind).
 fn install_signals() -> Arc<AtomicBool> {
     let flag = Arc::new(AtomicBool::new(false));
     let f = flag.clone();
     // A second installation in the same process (tests) is not an error worth reporting.
-    let _ = ctrlc::set_handler(move || f.store(true, Ordering::Relaxed));
+    let _ = ctrlc::set_handler(move || {
+        if f.swap(true, Ordering::Relaxed) {
+            eprintln!("edmd: interrupted twice: exiting without writing the outputs");
+            std::process::exit(130);
+        }
+    });
     flag
 }
 

@@ -353,6 +353,40 @@ fn a_restart_with_clocks_that_contradict_it_is_rejected() {
 }
 
 #[test]
+fn a_second_sigint_during_a_long_set_up_exits_at_once() {
+    // Random insertion of 10⁵ discs at φ = 0.5 takes seconds (at 0.55 two minutes, to end in
+    // an error), and the flag the first signal sets is looked at only once the loop runs.
+    let d = dir("sigint-setup");
+    let scene = r#"{"dimension": 2, "box": {"x": "periodic", "y": "periodic"}, "radius": 1.0,
+      "generate": {"count": 100000, "area_fraction": 0.5, "positions": "random",
+      "velocities": {"maxwell": {"temperature": 1}}}, "seed": 1, "stop": {"collisions": 1e6}}"#;
+    std::fs::write(d.join("slow.json"), scene).unwrap();
+    let child = Command::new(env!("CARGO_BIN_EXE_edmd"))
+        .args(["run", "slow.json", "--summary", "sum.json"])
+        .current_dir(&d)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let signal = || {
+        std::thread::sleep(std::time::Duration::from_millis(400));
+        let kill = Command::new("kill")
+            .args(["-INT", &child.id().to_string()])
+            .status()
+            .unwrap();
+        assert!(kill.success());
+    };
+    signal();
+    signal();
+    let out = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(130), "{err}");
+    assert!(err.contains("interrupted twice"), "{err}");
+    assert!(!d.join("sum.json").exists() && !d.join("slow.checkpoint.json").exists());
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+#[test]
 fn sigint_writes_a_checkpoint_and_the_outputs_so_far() {
     let d = dir("sigint");
     let scene = r#"{"dimension": 1, "box": {"length": 1000.0}, "radius": 0.1,
