@@ -22,6 +22,26 @@ fn edmd(args: &[&str], cwd: &Path) -> Output {
         .unwrap()
 }
 
+/// `edmd ARGS` started in `cwd`, its output piped.
+fn spawn(args: &[&str], cwd: &Path) -> std::process::Child {
+    Command::new(env!("CARGO_BIN_EXE_edmd"))
+        .args(args)
+        .current_dir(cwd)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap()
+}
+
+/// Sends SIGINT to `child`.
+fn interrupt(child: &std::process::Child) {
+    let kill = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(kill.success());
+}
+
 fn ok(out: &Output) {
     assert!(
         out.status.success(),
@@ -82,7 +102,7 @@ fn state(v: &Value) -> Value {
 #[test]
 fn a_restart_continues_the_run_bit_for_bit() {
     for scheduler in ["queue", "heap", "calendar", "ladder", "auto", "all-pairs"] {
-        restart_with(TC_SCENE, scheduler, true);
+        restart_with("1d", TC_SCENE, scheduler, true);
     }
 }
 
@@ -100,14 +120,14 @@ fn a_ring_restart_continues_the_run_bit_for_bit() {
       "stop": {"time": 40.0}
     }"#;
     for scheduler in ["queue", "calendar", "all-pairs"] {
-        restart_with(ring, scheduler, false);
+        restart_with("ring", ring, scheduler, false);
     }
 }
 
 #[test]
 fn a_two_dimensional_restart_continues_the_run_bit_for_bit() {
     for scheduler in ["queue", "heap", "calendar", "ladder", "auto", "all-pairs"] {
-        restart_with(TC_SCENE_2D, scheduler, true);
+        restart_with("2d", TC_SCENE_2D, scheduler, true);
     }
 }
 
@@ -124,16 +144,14 @@ fn a_restart_of_a_gas_stored_in_cell_order_continues_bit_for_bit() {
     scene["box"]["size"] = serde_json::json!([280.0, 280.0]);
     scene["generate"]["count"] = 20_000.into();
     scene["generate"]["velocities"]["maxwell"]["temperature"] = 0.0004.into();
-    restart_with(&scene.to_string(), "calendar", false);
+    restart_with("2d-cell-order", &scene.to_string(), "calendar", false);
 }
 
-fn restart_with(text: &str, scheduler: &str, frames: bool) {
-    let dim = if text.contains("\"dimension\": 2") {
-        2
-    } else {
-        1
-    };
-    let d = dir(&format!("restart-{dim}d-{scheduler}"));
+/// Runs `text` in one go and in two parts through a restart file, in a folder of its own named
+/// by `tag` and `scheduler` (tests run in parallel: two scenes once shared a folder, as the 2D
+/// scene written compactly was taken for a 1D one, and one test read the other's files).
+fn restart_with(tag: &str, text: &str, scheduler: &str, frames: bool) {
+    let d = dir(&format!("restart-{tag}-{scheduler}"));
     let mut scene: Value = serde_json::from_str(text).unwrap();
     scene["scheduler"] = scheduler.into();
     std::fs::write(d.join("tc.json"), scene.to_string()).unwrap();
@@ -361,23 +379,11 @@ fn a_second_sigint_during_a_long_set_up_exits_at_once() {
       "generate": {"count": 100000, "area_fraction": 0.5, "positions": "random",
       "velocities": {"maxwell": {"temperature": 1}}}, "seed": 1, "stop": {"collisions": 1e6}}"#;
     std::fs::write(d.join("slow.json"), scene).unwrap();
-    let child = Command::new(env!("CARGO_BIN_EXE_edmd"))
-        .args(["run", "slow.json", "--summary", "sum.json"])
-        .current_dir(&d)
-        .stdout(std::process::Stdio::piped())
-        .stderr(std::process::Stdio::piped())
-        .spawn()
-        .unwrap();
-    let signal = || {
+    let child = spawn(&["run", "slow.json", "--summary", "sum.json"], &d);
+    for _ in 0..2 {
         std::thread::sleep(std::time::Duration::from_millis(400));
-        let kill = Command::new("kill")
-            .args(["-INT", &child.id().to_string()])
-            .status()
-            .unwrap();
-        assert!(kill.success());
-    };
-    signal();
-    signal();
+        interrupt(&child);
+    }
     let out = child.wait_with_output().unwrap();
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(130), "{err}");
@@ -394,8 +400,8 @@ fn sigint_writes_a_checkpoint_and_the_outputs_so_far() {
       "velocities": {"maxwell": {"temperature": 1.0}}}, "seed": 3,
       "stop": {"time": 1e9}}"#;
     std::fs::write(d.join("long.json"), scene).unwrap();
-    let child = Command::new(env!("CARGO_BIN_EXE_edmd"))
-        .args([
+    let child = spawn(
+        &[
             "run",
             "long.json",
             "--xyz",
@@ -406,12 +412,9 @@ fn sigint_writes_a_checkpoint_and_the_outputs_so_far() {
             "th.csv",
             "--summary",
             "sum.json",
-        ])
-        .current_dir(&d)
-        .stdout(std::process::Stdio::piped())
-        .stderr(std::process::Stdio::piped())
-        .spawn()
-        .unwrap();
+        ],
+        &d,
+    );
     // Wait until the run is under way (its temporary trajectory has frames), then interrupt.
     let started = std::time::Instant::now();
     loop {
@@ -428,11 +431,7 @@ fn sigint_writes_a_checkpoint_and_the_outputs_so_far() {
         );
         std::thread::sleep(std::time::Duration::from_millis(20));
     }
-    let kill = Command::new("kill")
-        .args(["-INT", &child.id().to_string()])
-        .status()
-        .unwrap();
-    assert!(kill.success());
+    interrupt(&child);
     let out = child.wait_with_output().unwrap();
     assert_eq!(
         out.status.code(),
