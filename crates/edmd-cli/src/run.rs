@@ -11,7 +11,7 @@ use serde_json::Value;
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU8, Ordering};
 use std::sync::Arc;
 
 /// Options of `edmd run`.
@@ -234,10 +234,24 @@ pub fn samplers(spec: &OutputSpec) -> Result<Vec<Sampler<'static>>, Failure> {
 /// Progress bar on stderr (hidden unless stderr is a terminal) and the interrupt flag.
 struct Watch {
     bar: Option<ProgressBar>,
-    stop: Arc<AtomicBool>,
+    signals: Arc<Signals>,
 }
 
 impl Monitor for Watch {
+    fn started(&mut self) {
+        // A signal that came first is exiting the process (`install_signals`): it must not
+        // find a run under way that it would lose, so the loop does not start.
+        if self
+            .signals
+            .phase
+            .compare_exchange(SETUP, RUNNING, Ordering::SeqCst, Ordering::SeqCst)
+            .is_err()
+        {
+            loop {
+                std::thread::park();
+            }
+        }
+    }
     fn progress(&mut self, p: &Progress) {
         if let Some(bar) = &self.bar {
             if let Some(f) = p.fraction {
@@ -247,7 +261,7 @@ impl Monitor for Watch {
         }
     }
     fn interrupted(&mut self) -> bool {
-        self.stop.load(Ordering::Relaxed)
+        self.signals.stop.load(Ordering::Relaxed)
     }
 }
 
@@ -275,22 +289,48 @@ fn progress_bar(enabled: bool, scene: &Value) -> Option<ProgressBar> {
     Some(bar)
 }
 
-/// SIGINT and SIGTERM set the flag; the run stops at its next look (a few ms) and writes what
-/// it has. The flag is only looked at once the event loop runs, so a signal during a long
-/// set-up (placing 10⁸ discs takes minutes) would wait for it: a second signal, when the first
-/// is still pending, exits at once with code 130, writing nothing (temporary files of outputs
-/// already opened may stay behind).
-fn install_signals() -> Arc<AtomicBool> {
-    let flag = Arc::new(AtomicBool::new(false));
-    let f = flag.clone();
+/// What a signal does: before the event loop starts (`SETUP`) there is nothing to save, and
+/// a set-up can take minutes (random insertion of 10⁵ discs at φ = 0.55 takes two to end in an
+/// error) that the flag, looked at only by the loop, would make a signal wait for; once it runs
+/// (`RUNNING`) a signal sets the flag and the run stops at its next look (a few ms), writing
+/// what it has. Repeated signals change nothing then: `timeout` and some batch systems send
+/// one to the process and one to its group.
+struct Signals {
+    phase: AtomicU8,
+    stop: AtomicBool,
+}
+
+const SETUP: u8 = 0;
+const RUNNING: u8 = 1;
+const EXITING: u8 = 2;
+
+/// Installs the SIGINT/SIGTERM handler ([`Signals`]). A signal during the set-up removes the
+/// temporary files of the outputs opened so far (`temporaries`) and exits with code 130.
+fn install_signals(temporaries: Vec<PathBuf>) -> Arc<Signals> {
+    let signals = Arc::new(Signals {
+        phase: AtomicU8::new(SETUP),
+        stop: AtomicBool::new(false),
+    });
+    let s = signals.clone();
     // A second installation in the same process (tests) is not an error worth reporting.
     let _ = ctrlc::set_handler(move || {
-        if f.swap(true, Ordering::Relaxed) {
-            eprintln!("edmd: interrupted twice: exiting without writing the outputs");
-            std::process::exit(130);
+        match s
+            .phase
+            .compare_exchange(SETUP, EXITING, Ordering::SeqCst, Ordering::SeqCst)
+        {
+            Ok(_) => {
+                for t in &temporaries {
+                    let _ = std::fs::remove_file(t);
+                }
+                eprintln!(
+                    "edmd: interrupted during the set-up, before any event: nothing to write"
+                );
+                std::process::exit(130);
+            }
+            Err(_) => s.stop.store(true, Ordering::Relaxed),
         }
     });
-    flag
+    signals
 }
 
 fn default_checkpoint(scene: &Path) -> PathBuf {
@@ -322,10 +362,17 @@ pub fn command(args: &[String]) -> Result<ExitCode, Failure> {
     if let Some(path) = &a.summary {
         edmd_core::io::check_writable(path)?;
     }
-    let stop = install_signals();
+    let temporaries = spec
+        .trajectory
+        .iter()
+        .map(|t| &t.file)
+        .chain(spec.thermo.as_ref().map(|t| &t.file))
+        .chain(&spec.events)
+        .map(|p| edmd_core::io::temporary_path(p))
+        .collect();
     let mut watch = Watch {
         bar: progress_bar(a.progress, &value),
-        stop,
+        signals: install_signals(temporaries),
     };
     let request = Request {
         events_csv: spec.events.clone(),

@@ -371,24 +371,39 @@ fn a_restart_with_clocks_that_contradict_it_is_rejected() {
 }
 
 #[test]
-fn a_second_sigint_during_a_long_set_up_exits_at_once() {
+fn sigint_during_a_long_set_up_exits_at_once() {
     // Random insertion of 10⁵ discs at φ = 0.5 takes seconds (at 0.55 two minutes, to end in
-    // an error), and the flag the first signal sets is looked at only once the loop runs.
+    // an error); the flag a signal sets is looked at only once the loop runs, and there is
+    // nothing to save before it.
     let d = dir("sigint-setup");
     let scene = r#"{"dimension": 2, "box": {"x": "periodic", "y": "periodic"}, "radius": 1.0,
       "generate": {"count": 100000, "area_fraction": 0.5, "positions": "random",
       "velocities": {"maxwell": {"temperature": 1}}}, "seed": 1, "stop": {"collisions": 1e6}}"#;
     std::fs::write(d.join("slow.json"), scene).unwrap();
-    let child = spawn(&["run", "slow.json", "--summary", "sum.json"], &d);
-    for _ in 0..2 {
-        std::thread::sleep(std::time::Duration::from_millis(400));
-        interrupt(&child);
-    }
+    let args = [
+        "run",
+        "slow.json",
+        "--summary",
+        "sum.json",
+        "--xyz",
+        "t.xyz",
+        "--every",
+        "1",
+    ];
+    let child = spawn(&args, &d);
+    std::thread::sleep(std::time::Duration::from_millis(500));
+    interrupt(&child);
     let out = child.wait_with_output().unwrap();
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(130), "{err}");
-    assert!(err.contains("interrupted twice"), "{err}");
-    assert!(!d.join("sum.json").exists() && !d.join("slow.checkpoint.json").exists());
+    assert!(err.contains("during the set-up"), "{err}");
+    // Nothing written, and the trajectory's temporary file removed.
+    let left: Vec<_> = std::fs::read_dir(&d)
+        .unwrap()
+        .flatten()
+        .map(|e| e.file_name())
+        .collect();
+    assert_eq!(left, ["slow.json"], "{left:?}");
     std::fs::remove_dir_all(&d).unwrap();
 }
 
@@ -431,6 +446,9 @@ fn sigint_writes_a_checkpoint_and_the_outputs_so_far() {
         );
         std::thread::sleep(std::time::Duration::from_millis(20));
     }
+    // Twice, as `timeout` does (to the process and to its group): the run still stops once,
+    // writing everything.
+    interrupt(&child);
     interrupt(&child);
     let out = child.wait_with_output().unwrap();
     assert_eq!(

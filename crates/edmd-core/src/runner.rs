@@ -122,6 +122,9 @@ pub struct Progress {
 
 /// Sees the run between segments: progress, and whether to stop early. Only the CLI prints.
 pub trait Monitor {
+    /// The event loop starts: the set-up is done, and from here on an interruption must let
+    /// the run write what it computed (a signal before this has nothing to save).
+    fn started(&mut self) {}
     /// The run got this far.
     fn progress(&mut self, _p: &Progress) {}
     /// Should the run stop now (writing its checkpoint and outputs)?
@@ -417,6 +420,9 @@ where
     let cap = opts.limits.max_collisions;
     let c0 = sim.counts().collisions();
     let mut interrupted = false;
+    if let Some(m) = monitor.as_deref_mut() {
+        m.started();
+    }
     let status = loop {
         let done = sim.counts().collisions() - c0;
         let events_before = sim.counts().events;
