@@ -28,6 +28,7 @@ fn tally_energy_follows_a_gas_cooled_by_twenty_decades() {
         Simulation::new(discs, EarliestEventQueue::new(), tally, 0.0).with_limits(Limits {
             max_collisions: 8_000,
             detect_collapse: false,
+            ..Default::default()
         });
     sim.run(Stop::Collisions(8_000));
     let k = sim.model.kinetic_energy();

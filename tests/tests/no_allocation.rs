@@ -132,6 +132,7 @@ fn an_inelastic_walled_disc_gas_with_collapse_detection_runs_without_allocating(
         .with_limits(Limits {
             max_collisions: u64::MAX,
             detect_collapse: true,
+            ..Default::default()
         })
         .with_rebase_every(3_000);
     let (n, done) = allocations_in_run(&mut sim, 2_000, 10_000);

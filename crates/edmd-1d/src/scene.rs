@@ -290,6 +290,7 @@ impl Scene {
             limits: Limits {
                 max_collisions: cap,
                 detect_collapse: detect,
+                ..Limits::default()
             },
             start_time: start,
             events_csv: None,

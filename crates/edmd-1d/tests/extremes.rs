@@ -492,6 +492,7 @@ fn three_free_particles_collapse_only_below_7_minus_4_sqrt3() {
         let mut sim = Simulation::new(chain, EventHeap::new(), (), 0.0).with_limits(Limits {
             max_collisions: 1_000_000,
             detect_collapse: true,
+            ..Default::default()
         });
         let status = sim.run(Stop::Quiescent);
         (status, sim.counts().collisions())

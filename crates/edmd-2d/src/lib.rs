@@ -90,6 +90,15 @@ impl RuleVisitor for Advance {
                     p.options.limits.max_collisions, self.at
                 ),
             )),
+            Status::Stalled => Err(EdmdError::scene(
+                "stop",
+                format!(
+                    "the collisions stalled before t = {}: {} events in a row were cell \
+                     crossings (the particles drift, their relative speeds ever smaller)",
+                    self.at,
+                    sim.quiet_events()
+                ),
+            )),
             Status::Collapse(c) => Err(EdmdError::Collapse {
                 time: c.time,
                 window: c.window,

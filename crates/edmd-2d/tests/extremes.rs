@@ -236,6 +236,7 @@ fn cool<R: CollisionRule>(rule: R) -> (Status, f64, f64, u64) {
     let mut sim = Simulation::new(m, EventHeap::new(), (), 0.0).with_limits(Limits {
         max_collisions: 1_500_000,
         detect_collapse: true,
+        ..Default::default()
     });
     let status = sim.run(Stop::Collisions(1_000_000));
     let p1 = momentum(&sim.model);
@@ -386,4 +387,36 @@ fn a_plastic_pair_stuck_below_round_off_is_reported_not_counted() {
         "{} pair collisions",
         out.counts.pair
     );
+}
+
+#[test]
+fn two_discs_closing_at_1e_minus_9_stall_after_the_limits_crossings_under_a_time_stop() {
+    // They meet at t = 3·10⁹, ~10⁹ crossings away: a time stop at 10¹² stops at the limit of
+    // crossings in a row, and a collision resets the count.
+    let s = common::discs_at(
+        Domain::periodic(20.0, 20.0),
+        &[[5.0, 5.0], [5.0, 10.0]],
+        &[[1.0, 0.0], [1.0, -1e-9]],
+    );
+    let limits = Limits {
+        max_quiet_events: 5_000,
+        ..Limits::default()
+    };
+    let m = Discs::new(&s, Elastic).unwrap();
+    let mut sim = Simulation::new(m, edmd_core::CalendarQueue::new(), (), 0.0).with_limits(limits);
+    assert_eq!(sim.run(Stop::Time(1e12)), Status::Stalled);
+    assert_eq!(sim.quiet_events(), 5_000);
+    assert_eq!(sim.counts().events, 5_000);
+    assert_eq!(sim.counts().collisions(), 0);
+    // Closing at 1 instead, the same discs collide within the first crossings and run on.
+    let s = common::discs_at(
+        Domain::periodic(20.0, 20.0),
+        &[[5.0, 5.0], [5.0, 10.0]],
+        &[[1.0, 0.0], [1.0, -1.0]],
+    );
+    let m = Discs::new(&s, Elastic).unwrap();
+    let mut sim = Simulation::new(m, edmd_core::CalendarQueue::new(), (), 0.0).with_limits(limits);
+    assert_eq!(sim.run(Stop::Time(1e3)), Status::Completed);
+    assert!(sim.counts().collisions() > 10);
+    assert!(sim.quiet_events() < 5_000);
 }

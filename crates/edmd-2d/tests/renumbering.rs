@@ -189,6 +189,7 @@ fn an_inelastic_gas_keeps_its_order_by_default_and_collapses_either_way() {
             .with_limits(edmd_core::Limits {
                 max_collisions: 2_000_000,
                 detect_collapse: true,
+                ..Default::default()
             });
         let status = sim.run(Stop::Collisions(1_000_000));
         (status, sim.counts().collisions())

@@ -1,10 +1,10 @@
 //! `edmd`: run, draw and watch event-driven hard-particle scenes.
 //!
 //! Exit codes: 0 the run reached its stop condition; 3 it stopped early (inelastic collapse, the
-//! collision cap, or no event left before a collision count: the outputs are written and say
-//! why); 130 it was interrupted (SIGINT or
-//! SIGTERM: a checkpoint and the outputs so far are written); 2 bad input or usage; 1 an output
-//! could not be written.
+//! collision cap, no event left before a collision count, or collisions stalled: the outputs
+//! are written and say why); 130 it was interrupted (SIGINT or SIGTERM: a checkpoint and the
+//! outputs so far are written; during the set-up, before any event, nothing); 2 bad input or
+//! usage; 1 an output could not be written.
 
 mod gsd;
 mod render;

@@ -96,6 +96,36 @@ fn a_collision_stop_with_outputs_on_discs_at_rest_ends_quiescent_instead_of_runn
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
+#[test]
+fn discs_whose_collisions_have_all_but_stopped_end_stalled_instead_of_crossing_cells_for_ever() {
+    // Two discs closing at 10⁻⁹ meet at t = 3·10⁹, some 10⁹ cell crossings away. Three discs
+    // cooling at e = 0.9 came to this (their round-off momentum drifting them across cells
+    // while their relative speeds fell): a collision stop of 20 000 never ended, and after
+    // 1 000 collisions the loop stopped looking at interrupts (it looked every 2¹⁶
+    // collisions, not events).
+    let dir = std::env::temp_dir().join(format!("edmd-stall-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(
+        dir.join("stall.json"),
+        r#"{"dimension": 2, "box": {"size": [20, 20], "x": "periodic", "y": "periodic"},
+            "radius": 1.0, "positions": [[5, 5], [5, 10]], "velocities": [[1, 0], [1, -1e-9]],
+            "stop": {"collisions": 1}}"#,
+    )
+    .unwrap();
+    let (code, stderr) = run_within(&dir, &["run", "stall.json", "--summary", "s.json"], 120);
+    assert_eq!(code, Some(3), "{stderr}");
+    assert!(stderr.contains("stalled"), "{stderr}");
+    let s: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.join("s.json")).unwrap()).unwrap();
+    assert_eq!(s["status"], "stalled");
+    assert_eq!(s["pair_collisions"], 0);
+    let limit = edmd_core::Limits::default().max_quiet_events;
+    assert_eq!(s["crossings"], limit);
+    // The discs crossed cells all the way: the run stopped where the limit says, not earlier.
+    assert!(s["time"].as_f64().unwrap() > 1e6);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
 /// Runs `edmd ARGS` in `dir`, killing it and failing if it is not done within `secs` seconds
 /// (for runs that must end at once and would otherwise hang the suite); its exit code and
 /// stderr.

@@ -29,6 +29,11 @@ use std::time::Instant;
 /// Most collisions between two looks at progress and interrupts.
 pub const CHUNK: u64 = 1 << 16;
 
+/// Most crossings in a row between two looks: a system whose collisions have all but stopped
+/// crosses cells without end, and would otherwise not be looked at until
+/// [`Limits::max_quiet_events`] (milliseconds at 10⁸ events a second).
+const QUIET_CHUNK: u64 = 1 << 20;
+
 /// The unsynchronised state an engine writes into a restart file.
 #[derive(Debug, Clone, PartialEq)]
 pub struct EngineState {
@@ -432,9 +437,14 @@ where
         };
         let chunk = CHUNK.min(cap.saturating_sub(done)).min(want);
         let pause = w.next_time().min(stop_time);
+        let quiet = opts
+            .limits
+            .max_quiet_events
+            .min(sim.quiet_events().saturating_add(QUIET_CHUNK));
         sim = sim.with_limits(Limits {
             max_collisions: chunk,
             detect_collapse: opts.limits.detect_collapse,
+            max_quiet_events: quiet,
         });
         let segment = if pause.is_finite() {
             Stop::Time(pause)
@@ -472,6 +482,12 @@ where
             }
             // Segments stop on a time or on quiescence, never on a collision count.
             Status::Quiescent => end = Some(st),
+            // A segment's crossings ran out; the run's only at the limit.
+            Status::Stalled => {
+                if sim.quiet_events() >= opts.limits.max_quiet_events {
+                    end = Some(st);
+                }
+            }
         }
         if let Some(m) = monitor.as_deref_mut() {
             let fraction = match opts.stop {
@@ -726,6 +742,19 @@ fn summarise<M: Engine, S: Scheduler<M>, O: Observer>(
                     Stop::Collisions(k) => k,
                     _ => 0,
                 }
+            )),
+        );
+    }
+    if *status == Status::Stalled {
+        s.insert(
+            "message".into(),
+            json!(format!(
+                "stalled: {} events in a row were cell crossings, without a collision (the \
+                 safety limit): the collisions have all but stopped while the particles still \
+                 move (discs closing at 10⁻⁹; a cooled gas drifting with the round-off of its \
+                 momentum, its relative speeds ever smaller), and the next collision, if any, \
+                 is further away than the run can cross cells to",
+                sim.quiet_events()
             )),
         );
     }

@@ -27,6 +27,15 @@ pub struct Limits {
     pub max_collisions: u64,
     /// Detect a runaway event rate (inelastic collapse) and stop.
     pub detect_collapse: bool,
+    /// Stop after this many events in a row without a collision (cell crossings and periodic
+    /// wraps only, [`Status::Stalled`]): the collisions have all but stopped, and a run would
+    /// cross cells for ever on its way to a collision count or a far time. Three discs cooling
+    /// at e = 0.9 keep the round-off of their zero momentum (10⁻¹⁶) while their relative
+    /// speeds fall by a factor ~e a collision: at 1 200 collisions 4.5·10⁷ crossings came
+    /// between two, 6 % more at each. Default 2²⁴, a few seconds of crossings alone: between
+    /// two collisions anywhere in a gas its discs cross ~2λ / (cell side) faces, exponentially
+    /// distributed (~5·10³ at φ = 10⁻⁴ with cells of one diameter).
+    pub max_quiet_events: u64,
 }
 
 impl Default for Limits {
@@ -34,6 +43,7 @@ impl Default for Limits {
         Self {
             max_collisions: 1_000_000_000,
             detect_collapse: true,
+            max_quiet_events: 1 << 24,
         }
     }
 }
@@ -52,16 +62,21 @@ pub enum Status {
     /// (discs at rest; beads flying apart past open ends). A time stop idles to its time
     /// instead, and a [`Stop::Quiescent`] run completes when this happens.
     Quiescent,
+    /// [`Limits::max_quiet_events`] events in a row were cell crossings and wraps: the collisions have
+    /// all but stopped while the particles still move.
+    Stalled,
 }
 
 impl Status {
-    /// The word used in summaries: `completed`, `collision_cap`, `collapse` or `quiescent`.
+    /// The word used in summaries: `completed`, `collision_cap`, `collapse`, `quiescent` or
+    /// `stalled`.
     pub fn word(&self) -> &'static str {
         match self {
             Status::Completed => "completed",
             Status::CollisionCap => "collision_cap",
             Status::Collapse(_) => "collapse",
             Status::Quiescent => "quiescent",
+            Status::Stalled => "stalled",
         }
     }
 }
@@ -364,6 +379,10 @@ pub struct Simulation<M, S, O> {
     since_rebase: u64,
     limits: Limits,
     detector: CollapseDetector,
+    /// The collision count when the last crossing was carried out, and the event count before
+    /// the first crossing since that collision: kept on the crossings' path only, so that a
+    /// collision pays nothing for [`Limits::max_quiet_events`].
+    quiet_since: (u64, u64),
 }
 
 impl<M: Model, S: Scheduler<M>, O: Observer> Simulation<M, S, O> {
@@ -388,6 +407,19 @@ impl<M: Model, S: Scheduler<M>, O: Observer> Simulation<M, S, O> {
             rebase_every: (256 * n as u64).max(1 << 20),
             since_rebase: 0,
             limits: Limits::default(),
+            quiet_since: (0, 0),
+        }
+    }
+
+    /// Events since the last collision (crossings and wraps), for [`Limits::max_quiet_events`].
+    /// When a collision came after the last crossing, the last event was that collision (a
+    /// crossing since would have noted it): none.
+    pub fn quiet_events(&self) -> u64 {
+        let (collisions, from) = self.quiet_since;
+        if collisions == self.counts.collisions() {
+            self.counts.events - from
+        } else {
+            0
         }
     }
 
@@ -553,6 +585,17 @@ impl<M: Model, S: Scheduler<M>, O: Observer> Simulation<M, S, O> {
                 }
                 return Status::Completed;
             };
+            // A long run of crossings (and wraps) alone is a stall.
+            if ev.kind == EventKind::Crossing {
+                let collisions = self.counts.collisions();
+                if self.quiet_since.0 != collisions {
+                    // The first crossing since a collision: the run starts with it.
+                    self.quiet_since = (collisions, self.counts.events - 1);
+                }
+                if self.quiet_events() >= self.limits.max_quiet_events {
+                    return Status::Stalled;
+                }
+            }
             // Cell crossings change no trajectory and cannot pile up at one instant (the next
             // face is a cell away), so the detector watches collisions and wraps only.
             if self.limits.detect_collapse && !matches!(outcome, Outcome::Regrouped(_)) {

@@ -96,6 +96,7 @@ fn go<R: CollisionRule>(n: usize, rule: R, cap: u64) -> Run {
     let mut sim = Simulation::new(chain, EventHeap::new(), (), 0.0).with_limits(Limits {
         max_collisions: cap,
         detect_collapse: true,
+        ..Default::default()
     });
     let status = sim.run(Stop::Quiescent);
     let seconds = clock.elapsed().as_secs_f64();
