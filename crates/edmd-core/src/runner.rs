@@ -31,7 +31,7 @@ pub const CHUNK: u64 = 1 << 16;
 
 /// Most crossings in a row between two looks: a system whose collisions have all but stopped
 /// crosses cells without end, and would otherwise not be looked at until
-/// [`Limits::max_quiet_events`] (milliseconds at 10⁸ events a second).
+/// [`Limits::max_quiet_events`] (2²⁰ crossings: a tenth of a second at 10⁷ a second).
 const QUIET_CHUNK: u64 = 1 << 20;
 
 /// The unsynchronised state an engine writes into a restart file.
