@@ -22,7 +22,7 @@ fn run_writes_the_summary_and_the_collision_log_atomically() {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    let s: serde_json::Value = serde_json::from_slice(&std::fs::read(&summary).unwrap()).unwrap();
+    let s = self::summary(&summary);
     for key in [
         "time",
         "events",
@@ -71,24 +71,16 @@ fn run_writes_the_summary_and_the_collision_log_atomically() {
 /// fails instead of hanging the suite.
 #[test]
 fn a_collision_stop_with_outputs_on_discs_at_rest_ends_quiescent_instead_of_running_for_ever() {
-    let dir = std::env::temp_dir().join(format!("edmd-rest-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let scene = dir.join("rest.json");
-    std::fs::write(
-        &scene,
+    let dir = folder_with(
+        "rest",
+        "rest.json",
         r#"{"dimension": 2, "box": {"x": "periodic", "y": "periodic"}, "radius": 1.0,
             "generate": {"count": 100, "area_fraction": 0.3, "positions": "hexagonal",
                          "velocities": {"maxwell": {"temperature": 0}}},
             "stop": {"collisions": 1000},
             "output": {"thermo": {"file": "thermo.csv", "every": 1.0}}}"#,
-    )
-    .unwrap();
-    let (code, stderr) = run_within(&dir, &["run", "rest.json", "--summary", "s.json"], 60);
-    assert_eq!(code, Some(3), "{stderr}");
-    assert!(stderr.contains("no event is left"), "{stderr}");
-    let s: serde_json::Value =
-        serde_json::from_slice(&std::fs::read(dir.join("s.json")).unwrap()).unwrap();
-    assert_eq!(s["status"], "quiescent");
+    );
+    let s = stopped_early(&dir, "rest.json", "quiescent", "no event is left", 60);
     assert_eq!(s["pair_collisions"], 0);
     // The header and the one interval it took to find out.
     let rows = std::fs::read_to_string(dir.join("thermo.csv")).unwrap();
@@ -103,27 +95,49 @@ fn discs_whose_collisions_have_all_but_stopped_end_stalled_instead_of_crossing_c
     // while their relative speeds fell): a collision stop of 20 000 never ended, and after
     // 1 000 collisions the loop stopped looking at interrupts (it looked every 2¹⁶
     // collisions, not events).
-    let dir = std::env::temp_dir().join(format!("edmd-stall-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    std::fs::write(
-        dir.join("stall.json"),
+    let dir = folder_with(
+        "stall",
+        "stall.json",
         r#"{"dimension": 2, "box": {"size": [20, 20], "x": "periodic", "y": "periodic"},
             "radius": 1.0, "positions": [[5, 5], [5, 10]], "velocities": [[1, 0], [1, -1e-9]],
             "stop": {"collisions": 1}}"#,
-    )
-    .unwrap();
-    let (code, stderr) = run_within(&dir, &["run", "stall.json", "--summary", "s.json"], 120);
-    assert_eq!(code, Some(3), "{stderr}");
-    assert!(stderr.contains("stalled"), "{stderr}");
-    let s: serde_json::Value =
-        serde_json::from_slice(&std::fs::read(dir.join("s.json")).unwrap()).unwrap();
-    assert_eq!(s["status"], "stalled");
+    );
+    let s = stopped_early(&dir, "stall.json", "stalled", "cell crossings", 120);
     assert_eq!(s["pair_collisions"], 0);
     let limit = edmd_core::Limits::default().max_quiet_events;
     assert_eq!(s["crossings"], limit);
     // The discs crossed cells all the way: the run stopped where the limit says, not earlier.
     assert!(s["time"].as_f64().unwrap() > 1e6);
     std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// A fresh folder `edmd-NAME-PID` in the temporary directory holding `scene` as `file`.
+fn folder_with(name: &str, file: &str, scene: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("edmd-{name}-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join(file), scene).unwrap();
+    dir
+}
+
+fn summary(path: &std::path::Path) -> serde_json::Value {
+    serde_json::from_slice(&std::fs::read(path).unwrap()).unwrap()
+}
+
+/// Runs `scene` in `dir` (within `secs` seconds), which must stop early (exit code 3) with
+/// status `status`, saying `words` on stderr; its summary.
+fn stopped_early(
+    dir: &std::path::Path,
+    scene: &str,
+    status: &str,
+    words: &str,
+    secs: u64,
+) -> serde_json::Value {
+    let (code, stderr) = run_within(dir, &["run", scene, "--summary", "s.json"], secs);
+    assert_eq!(code, Some(3), "{stderr}");
+    assert!(stderr.contains(words), "{stderr}");
+    let s = summary(&dir.join("s.json"));
+    assert_eq!(s["status"], status);
+    s
 }
 
 /// Runs `edmd ARGS` in `dir`, killing it and failing if it is not done within `secs` seconds
@@ -157,16 +171,14 @@ fn run_within(dir: &std::path::Path, args: &[&str], secs: u64) -> (Option<i32>, 
 /// code 1, naming the path), not after it: the run below would take hours.
 #[test]
 fn an_output_written_at_the_end_into_a_missing_folder_fails_before_the_run() {
-    let dir = std::env::temp_dir().join(format!("edmd-nofolder-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    std::fs::write(
-        dir.join("long.json"),
+    let dir = folder_with(
+        "nofolder",
+        "long.json",
         r#"{"dimension": 1, "box": {"length": 2000.0}, "radius": 0.25,
             "generate": {"count": 1000, "positions": "random",
                          "velocities": {"maxwell": {"temperature": 1}}},
             "stop": {"collisions": 1e12}, "seed": 1}"#,
-    )
-    .unwrap();
+    );
     for flag in ["--summary", "--restart"] {
         let (code, stderr) = run_within(&dir, &["run", "long.json", flag, "missing/out.json"], 60);
         assert_eq!(code, Some(1), "{flag}: {stderr}");
