@@ -265,7 +265,21 @@ impl Scene {
                     at_now.iter_mut().for_each(|x| *x -= laps);
                 }
                 let reach = radius * (1.0 - RESTART_TOLERANCE);
-                check_state(&at_now, &velocities, ends, reach, length)?;
+                check_state(&at_now, &velocities, ends, reach, length).map_err(|e| match e {
+                    // The positions judged are where the clocks put the beads at the restart
+                    // time, not the ones written: say so, and that the clocks may be at fault.
+                    EdmdError::InvalidScene { key, message } if key == "positions" => {
+                        EdmdError::scene(
+                            "positions",
+                            format!(
+                                "at the restart time {} (each bead moved from its clock in \
+                                 restart.clocks): {message}",
+                                r.now
+                            ),
+                        )
+                    }
+                    e => e,
+                })?;
             }
             None => check_state(&positions, &velocities, ends, radius, length)?,
         }

@@ -366,7 +366,16 @@ fn a_restart_with_clocks_that_contradict_it_is_rejected() {
         &["restart.clocks[0]", "lies after the restart time"],
     );
     // Bead 0 wound back by 10⁶: at the restart time it is far beyond its neighbours.
-    edited(0, now - 1e6, &["bead 1", "positions must increase"]);
+    edited(
+        0,
+        now - 1e6,
+        &[
+            "at the restart time",
+            "restart.clocks",
+            "bead 1",
+            "positions must increase",
+        ],
+    );
     std::fs::remove_dir_all(&d).unwrap();
 }
 
