@@ -93,10 +93,9 @@ impl RuleVisitor for Advance {
             Status::Stalled => Err(EdmdError::scene(
                 "stop",
                 format!(
-                    "the collisions stalled before t = {}: {} events in a row were cell \
-                     crossings (the particles drift, their relative speeds ever smaller)",
+                    "t = {} was not reached: {}",
                     self.at,
-                    sim.quiet_events()
+                    edmd_core::sim::stalled_message(sim.quiet_events())
                 ),
             )),
             Status::Collapse(c) => Err(EdmdError::Collapse {

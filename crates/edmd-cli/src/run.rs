@@ -148,19 +148,11 @@ fn output_spec(a: &RunArgs, scene: &Value) -> Result<OutputSpec, Failure> {
 /// being run but the restart file, a scene that continues it (`--restart` over the scene runs
 /// a scene in steps). Devices and pipes (`/dev/null`) may take any number.
 fn check_distinct(a: &RunArgs, spec: &OutputSpec) -> Result<(), Failure> {
-    let mut files: Vec<(String, &Path)> = Vec::new();
+    let mut files: Vec<(&str, &Path)> = Vec::new();
     if let Some(p) = &a.summary {
-        files.push(("the summary".into(), p));
+        files.push(("the summary", p));
     }
-    if let Some(p) = &spec.events {
-        files.push(("the collision log".into(), p));
-    }
-    for t in &spec.trajectory {
-        files.push(("a trajectory".into(), &t.file));
-    }
-    if let Some(t) = &spec.thermo {
-        files.push(("the thermo log".into(), &t.file));
-    }
+    files.extend(streamed(spec));
     let scene = identity(&a.scene);
     for (what, p) in &files {
         if identity(p) == scene {
@@ -176,8 +168,8 @@ fn check_distinct(a: &RunArgs, spec: &OutputSpec) -> Result<(), Failure> {
         .clone()
         .unwrap_or_else(|| default_checkpoint(&a.scene));
     match &spec.restart {
-        Some(r) => files.push(("the restart file".into(), &r.file)),
-        None => files.push(("the checkpoint".into(), &checkpoint)),
+        Some(r) => files.push(("the restart file", &r.file)),
+        None => files.push(("the checkpoint", &checkpoint)),
     }
     let regular = |p: &Path| std::fs::metadata(p).map_or(true, |m| m.is_file());
     for (k, (what, p)) in files.iter().enumerate() {
@@ -192,6 +184,24 @@ fn check_distinct(a: &RunArgs, spec: &OutputSpec) -> Result<(), Failure> {
         }
     }
     Ok(())
+}
+
+/// The outputs written as the run goes, opened before it starts: the collision log, the
+/// trajectories and the thermo log, each with what it is.
+fn streamed(spec: &OutputSpec) -> impl Iterator<Item = (&'static str, &Path)> {
+    let events = spec
+        .events
+        .iter()
+        .map(|p| ("the collision log", p.as_path()));
+    let trajectories = spec
+        .trajectory
+        .iter()
+        .map(|t| ("a trajectory", t.file.as_path()));
+    let thermo = spec
+        .thermo
+        .iter()
+        .map(|t| ("the thermo log", t.file.as_path()));
+    events.chain(trajectories).chain(thermo)
 }
 
 /// A path as the file it names: its folder resolved (links, `..`), so that two spellings of
@@ -362,13 +372,8 @@ pub fn command(args: &[String]) -> Result<ExitCode, Failure> {
     if let Some(path) = &a.summary {
         edmd_core::io::check_writable(path)?;
     }
-    let temporaries = spec
-        .trajectory
-        .iter()
-        .map(|t| &t.file)
-        .chain(spec.thermo.as_ref().map(|t| &t.file))
-        .chain(&spec.events)
-        .map(|p| edmd_core::io::temporary_path(p))
+    let temporaries = streamed(&spec)
+        .map(|(_, p)| edmd_core::io::temporary_path(p))
         .collect();
     let mut watch = Watch {
         bar: progress_bar(a.progress, &value),

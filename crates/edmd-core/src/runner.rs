@@ -748,14 +748,7 @@ fn summarise<M: Engine, S: Scheduler<M>, O: Observer>(
     if *status == Status::Stalled {
         s.insert(
             "message".into(),
-            json!(format!(
-                "stalled: {} events in a row were cell crossings, without a collision (the \
-                 safety limit): the collisions have all but stopped while the particles still \
-                 move (discs closing at 10⁻⁹; a cooled gas drifting with the round-off of its \
-                 momentum, its relative speeds ever smaller), and the next collision, if any, \
-                 is further away than the run can cross cells to",
-                sim.quiet_events()
-            )),
+            json!(crate::sim::stalled_message(sim.quiet_events())),
         );
     }
     if *status == Status::CollisionCap {

@@ -62,9 +62,21 @@ pub enum Status {
     /// (discs at rest; beads flying apart past open ends). A time stop idles to its time
     /// instead, and a [`Stop::Quiescent`] run completes when this happens.
     Quiescent,
-    /// [`Limits::max_quiet_events`] events in a row were cell crossings and wraps: the collisions have
-    /// all but stopped while the particles still move.
+    /// [`Limits::max_quiet_events`] events in a row were cell crossings and wraps: the
+    /// collisions have all but stopped while the particles still move ([`stalled_message`]).
     Stalled,
+}
+
+/// What a [`Status::Stalled`] run saw, after `events` crossings in a row: the summary's
+/// message and the 2D engine's error when it cannot reach a time.
+pub fn stalled_message(events: u64) -> String {
+    format!(
+        "stalled: {events} events in a row were cell crossings, without a collision (the \
+         safety limit): the collisions have all but stopped while the particles still move \
+         (discs closing at 10⁻⁹; a cooled gas drifting with the round-off of its momentum, its \
+         relative speeds ever smaller), and the next collision, if any, is further away than \
+         the run can cross cells to"
+    )
 }
 
 impl Status {
