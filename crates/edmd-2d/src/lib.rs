@@ -83,26 +83,17 @@ impl RuleVisitor for Advance {
         match sim.run(Stop::Time(self.at)) {
             // A time stop idles to its time when no event is left: never quiescent.
             Status::Completed | Status::Quiescent => Ok(sim.model.snapshot(sim.now())),
-            Status::CollisionCap => Err(EdmdError::scene(
-                "stop.max_collisions",
-                format!(
-                    "the safety cap of {} collisions was reached before t = {}",
-                    p.options.limits.max_collisions, self.at
-                ),
-            )),
-            Status::Stalled => Err(EdmdError::scene(
-                "stop",
-                format!(
-                    "t = {} was not reached: {}",
-                    self.at,
-                    edmd_core::sim::stalled_message(sim.quiet_events())
-                ),
-            )),
-            Status::Collapse(c) => Err(EdmdError::Collapse {
-                time: c.time,
-                window: c.window,
-                span: c.span,
-                particles: c.particles,
+            Status::CollisionCap => Err(EdmdError::NotReached {
+                time: self.at,
+                reason: edmd_core::sim::cap_message(p.options.limits.max_collisions),
+            }),
+            Status::Stalled => Err(EdmdError::NotReached {
+                time: self.at,
+                reason: edmd_core::sim::stalled_message(sim.quiet_events()),
+            }),
+            Status::Collapse(c) => Err(EdmdError::NotReached {
+                time: self.at,
+                reason: c.to_string(),
             }),
         }
     }

@@ -2,7 +2,8 @@
 //!
 //! Exit codes: 0 the run reached its stop condition; 3 it stopped early (inelastic collapse, the
 //! collision cap, no event left before a collision count, or collisions stalled: the outputs
-//! are written and say why); 130 it was interrupted (SIGINT or SIGTERM: a checkpoint and the
+//! are written and say why; `render` and `view`: the run stopped before the times asked for, and
+//! what it reached is drawn); 130 it was interrupted (SIGINT or SIGTERM: a checkpoint and the
 //! outputs so far are written; during the set-up, before any event, nothing); 2 bad input or
 //! usage; 1 an output could not be written.
 
@@ -51,12 +52,16 @@ pub enum Failure {
     Input(EdmdError),
     /// An output could not be written.
     Output(EdmdError),
+    /// The run behind a picture stopped before the time asked for (collapse, cap, stall):
+    /// exit 3, as a run that stops early.
+    Stopped(EdmdError),
 }
 
 impl From<EdmdError> for Failure {
     fn from(e: EdmdError) -> Self {
         match e {
             EdmdError::Io { .. } => Failure::Output(e),
+            EdmdError::NotReached { .. } => Failure::Stopped(e),
             other => Failure::Input(other),
         }
     }
@@ -81,6 +86,10 @@ fn main() -> ExitCode {
         Err(Failure::Output(e)) => {
             eprintln!("edmd: error: {e}");
             ExitCode::from(1)
+        }
+        Err(Failure::Stopped(e)) => {
+            eprintln!("edmd: stopped early: {e}");
+            ExitCode::from(3)
         }
     }
 }

@@ -6,7 +6,7 @@ use crate::run::run_any;
 use crate::{read_scene, Failure};
 use edmd_core::output::{Frame, FrameCollector, Schedule};
 use edmd_core::runner::{Outputs, Request, Sampler};
-use edmd_core::EdmdError;
+use edmd_core::{EdmdError, Status};
 use serde_json::Value;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -356,11 +356,33 @@ pub fn scene_start(value: &Value) -> f64 {
     value.get("time").and_then(Value::as_f64).unwrap_or(0.0)
 }
 
+/// Frames taken from a run, and why it stopped before the last time asked for, if it did.
+pub struct Taken {
+    /// The frames, one per time reached.
+    pub frames: Vec<Frame>,
+    /// [`EdmdError::NotReached`] for the last time when the run stopped early (collapse, cap,
+    /// stall): the frames up to there are kept, and the command exits 3 after writing them.
+    pub stopped: Option<EdmdError>,
+}
+
+impl Taken {
+    /// The frames, after an error if there are none.
+    pub fn nonempty(self) -> Result<Self, Failure> {
+        match (&self.stopped, self.frames.is_empty()) {
+            (Some(e), true) => Err(Failure::Stopped(e.clone())),
+            _ => Ok(self),
+        }
+    }
+}
+
 /// Runs a scene and takes frames at the given absolute times (increasing).
-pub fn frames_at(text: &str, dim: u64, times: &[f64]) -> Result<Vec<Frame>, Failure> {
+pub fn frames_at(text: &str, dim: u64, times: &[f64]) -> Result<Taken, Failure> {
     let collector = FrameCollector::default();
     let Some(&last) = times.last() else {
-        return Ok(Vec::new());
+        return Ok(Taken {
+            frames: Vec::new(),
+            stopped: None,
+        });
     };
     let request = Request {
         events_csv: None,
@@ -373,13 +395,28 @@ pub fn frames_at(text: &str, dim: u64, times: &[f64]) -> Result<Vec<Frame>, Fail
             ..Outputs::default()
         },
     };
-    run_any(dim, text, request)?;
+    let out = run_any(dim, text, request)?;
     let frames = collector
         .frames
         .lock()
         .map(|f| f.clone())
         .unwrap_or_default();
-    Ok(frames)
+    let stopped = (out.status != Status::Completed && frames.len() < times.len()).then(|| {
+        let reason = out.summary.get("message").and_then(Value::as_str);
+        EdmdError::NotReached {
+            time: last,
+            reason: format!(
+                "{} ({} of {} frames taken{})",
+                reason.unwrap_or(out.status.word()),
+                frames.len(),
+                times.len(),
+                frames
+                    .last()
+                    .map_or(String::new(), |f| format!(", the last at t = {}", f.time))
+            ),
+        }
+    });
+    Ok(Taken { frames, stopped })
 }
 
 /// The end of a scene's run: its stop time, or where it ends if it stops otherwise.
@@ -520,12 +557,15 @@ pub fn command(args: &[String]) -> Result<ExitCode, Failure> {
     }
     let (text, dim, value) = read_scene(&scene)?;
     let start = scene_start(&value);
+    // A run that stops early still gets its pictures up to there; the exit code says so.
+    let mut stopped = None;
     if let Some(gif) = &animate {
         let (t0, t1) = frame_range(from, to, &text, dim, &value)?;
-        let fs = frames_at(&text, dim, &spread(t0, t1, frames.unwrap_or(100)))?;
-        let vmax = max_speed(&fs);
-        let canvases: Vec<Canvas> = fs.iter().map(|f| raster(f, vmax, 640)).collect();
+        let taken = frames_at(&text, dim, &spread(t0, t1, frames.unwrap_or(100)))?.nonempty()?;
+        let vmax = max_speed(&taken.frames);
+        let canvases: Vec<Canvas> = taken.frames.iter().map(|f| raster(f, vmax, 640)).collect();
         save(gif, &gif_bytes(&canvases, 4)?)?;
+        stopped = stopped.or(taken.stopped);
     }
     if let Some(out) = &out {
         let ext = out
@@ -544,12 +584,14 @@ pub fn command(args: &[String]) -> Result<ExitCode, Failure> {
                 return Err(Failure::Usage("--spacetime is for 1D scenes".into()));
             }
             let (t0, t1) = frame_range(from, to, &text, dim, &value)?;
-            let fs = frames_at(&text, dim, &spread(t0, t1, frames.unwrap_or(600)))?;
+            let taken =
+                frames_at(&text, dim, &spread(t0, t1, frames.unwrap_or(600)))?.nonempty()?;
             if svg_out {
-                save(out, spacetime_svg(&fs).as_bytes())?;
+                save(out, spacetime_svg(&taken.frames).as_bytes())?;
             } else {
-                save(out, &png_bytes(&spacetime_raster(&fs))?)?;
+                save(out, &png_bytes(&spacetime_raster(&taken.frames))?)?;
             }
+            stopped = stopped.or(taken.stopped);
         } else if dim == 2 {
             let format = if svg_out {
                 edmd_2d::Format::Svg
@@ -559,20 +601,23 @@ pub fn command(args: &[String]) -> Result<ExitCode, Failure> {
             save(out, &edmd_2d::render(&text, at, format, arrows)?)?;
         } else {
             let t = at.unwrap_or(start);
-            let fs = frames_at(&text, dim, &[t])?;
-            let f = fs.first().ok_or_else(|| {
+            let taken = frames_at(&text, dim, &[t])?.nonempty()?;
+            let f = taken.frames.first().ok_or_else(|| {
                 Failure::Input(EdmdError::scene(
                     "stop",
                     format!("the run ends before t = {t}"),
                 ))
             })?;
-            let vmax = max_speed(&fs);
+            let vmax = max_speed(&taken.frames);
             if svg_out {
                 save(out, svg(f, vmax, 800).as_bytes())?;
             } else {
                 save(out, &png_bytes(&raster(f, vmax, 800))?)?;
             }
         }
+    }
+    if let Some(e) = stopped {
+        return Err(Failure::Stopped(e));
     }
     Ok(ExitCode::SUCCESS)
 }

@@ -96,6 +96,8 @@ pub fn command(args: &[String]) -> Result<ExitCode, Failure> {
         .extension()
         .and_then(|e| e.to_str())
         .is_some_and(|e| e.eq_ignore_ascii_case("gsd"));
+    // A scene whose run stops early is shown up to there; the exit code says so.
+    let mut stopped = None;
     let frames = if is_gsd {
         let mut fs = crate::gsd::read(&input).map_err(Failure::Input)?;
         fs.retain(|f| from.is_none_or(|t| f.time >= t) && to.is_none_or(|t| f.time <= t));
@@ -113,7 +115,9 @@ pub fn command(args: &[String]) -> Result<ExitCode, Failure> {
     } else {
         let (text, dim, value) = read_scene(&input)?;
         let (t0, t1) = frame_range(from, to, &text, dim, &value)?;
-        frames_at(&text, dim, &spread(t0, t1, count.unwrap_or(300)))?
+        let taken = frames_at(&text, dim, &spread(t0, t1, count.unwrap_or(300)))?.nonempty()?;
+        stopped = taken.stopped;
+        taken.frames
     };
     if frames.is_empty() {
         return Err(Failure::Input(EdmdError::Parse(format!(
@@ -125,7 +129,10 @@ pub fn command(args: &[String]) -> Result<ExitCode, Failure> {
         .file_name()
         .map_or("edmd".into(), |n| n.to_string_lossy().into_owned());
     edmd_core::io::write_atomic(&out, page(&title, &frames).as_bytes())?;
-    Ok(ExitCode::SUCCESS)
+    match stopped {
+        Some(e) => Err(Failure::Stopped(e)),
+        None => Ok(ExitCode::SUCCESS),
+    }
 }
 
 const TEMPLATE: &str = r##"<!doctype html>

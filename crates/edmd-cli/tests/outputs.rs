@@ -825,6 +825,83 @@ fn render_draws_pngs_svgs_space_time_and_gifs_of_1d_scenes() {
     std::fs::remove_dir_all(&d).unwrap();
 }
 
+/// A picture of a run that stops before the times asked for is drawn up to there and the
+/// command exits 3, as `run` does; before, the space-time diagram, the animation and the page
+/// came out short with exit code 0, and a picture past the end was reported as bad input (2).
+#[test]
+fn pictures_of_a_run_that_stops_early_are_drawn_up_to_there_and_exit_3() {
+    let d = dir("stopped");
+    // The restitution study's column without regularisation collapses at t ≈ 37.
+    let column = r#"{"dimension": 1, "box": {"length": 60.0, "left": "wall", "right": "open"},
+        "radius": 0.0, "restitution": 0.9, "wall_restitution": 1.0,
+        "generate": {"count": 50, "positions": {"chain": {"first": 1.0, "gap": 1.0}},
+                     "velocities": {"uniform": -1.0}},
+        "stop": {"time": 100}}"#;
+    std::fs::write(d.join("column.json"), column).unwrap();
+    let stopped = |args: &[&str], file: Option<&str>, frames: &str| {
+        let out = edmd(args, &d);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(3), "{args:?}: {stderr}");
+        assert!(
+            stderr.contains("t = 100 was not reached: collapse at t = 37."),
+            "{stderr}"
+        );
+        assert!(stderr.contains(frames), "{stderr}");
+        if let Some(f) = file {
+            assert!(std::fs::metadata(d.join(f)).unwrap().len() > 0, "{f}");
+        }
+    };
+    stopped(
+        &["render", "column.json", "--spacetime", "-o", "st.svg"],
+        Some("st.svg"),
+        "of 600 frames taken, the last at t = 36.",
+    );
+    let st = std::fs::read_to_string(d.join("st.svg")).unwrap();
+    assert_eq!(st.matches("<path").count(), 50);
+    stopped(
+        &[
+            "render",
+            "column.json",
+            "--animate",
+            "a.gif",
+            "--frames",
+            "10",
+        ],
+        Some("a.gif"),
+        "(4 of 10 frames taken, the last at t = 33.",
+    );
+    stopped(
+        &["view", "column.json", "-o", "v.html", "--frames", "10"],
+        Some("v.html"),
+        "(4 of 10 frames taken",
+    );
+    let html = std::fs::read_to_string(d.join("v.html")).unwrap();
+    assert_eq!(html.matches("\"t\":").count(), 4);
+    stopped(
+        &["render", "column.json", "--at", "100", "-o", "late.png"],
+        None,
+        "(0 of 1 frames taken)",
+    );
+    assert!(!d.join("late.png").exists());
+    // 2D: the collision cap of a gas stops it before the time drawn.
+    std::fs::write(
+        d.join("capped.json"),
+        r#"{"dimension": 2, "box": {"size": [10, 10], "x": "walls", "y": "walls"},
+            "radius": 1.0, "positions": [[3, 5], [7, 5]], "velocities": [[1, 0], [-1, 0]],
+            "stop": {"time": 100, "max_collisions": 10}}"#,
+    )
+    .unwrap();
+    let out = edmd(&["render", "capped.json", "--at", "100", "-o", "c.png"], &d);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(3), "{stderr}");
+    assert!(
+        stderr.contains("t = 100 was not reached: stopped at the safety cap of 10 collisions"),
+        "{stderr}"
+    );
+    assert!(!d.join("c.png").exists());
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
 /// Frames from a later time back to an earlier one are a usage error naming the range, not a
 /// single frame at the start time (which `--from 5 --to 1` gave, exit code 0).
 #[test]

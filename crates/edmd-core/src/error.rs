@@ -68,6 +68,16 @@ pub enum EdmdError {
         /// The particles that took part most often in the last events.
         particles: Vec<usize>,
     },
+    /// A run asked to reach a time (to draw it, or to sample it) stopped before it: an
+    /// inelastic collapse, the collision cap, or collisions that stalled. Not bad input: the
+    /// scene is valid, its dynamics ended the run; the CLI exits 3 as for a run that stops early.
+    #[error("t = {time} was not reached: {reason}")]
+    NotReached {
+        /// The time asked for.
+        time: f64,
+        /// Why the run stopped (the summary's message).
+        reason: String,
+    },
 }
 
 impl EdmdError {

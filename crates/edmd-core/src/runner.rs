@@ -754,10 +754,7 @@ fn summarise<M: Engine, S: Scheduler<M>, O: Observer>(
     if *status == Status::CollisionCap {
         s.insert(
             "message".into(),
-            json!(format!(
-                "stopped at the safety cap of {} collisions",
-                opts.limits.max_collisions
-            )),
+            json!(crate::sim::cap_message(opts.limits.max_collisions)),
         );
     }
     s.insert("dimension".into(), json!(M::DIM));

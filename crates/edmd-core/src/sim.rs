@@ -67,6 +67,15 @@ pub enum Status {
     Stalled,
 }
 
+/// Why a [`Status::CollisionCap`] run stopped: the summary's message and the 2D engine's
+/// error when it cannot reach a time.
+pub fn cap_message(max_collisions: u64) -> String {
+    format!(
+        "stopped at the safety cap of {max_collisions} collisions (scene key \
+         `stop.max_collisions`)"
+    )
+}
+
 /// What a [`Status::Stalled`] run saw, after `events` crossings in a row: the summary's
 /// message and the 2D engine's error when it cannot reach a time.
 pub fn stalled_message(events: u64) -> String {
