@@ -95,19 +95,48 @@ fn discs_whose_collisions_have_all_but_stopped_end_stalled_instead_of_crossing_c
     // while their relative speeds fell): a collision stop of 20 000 never ended, and after
     // 1 000 collisions the loop stopped looking at interrupts (it looked every 2¹⁶
     // collisions, not events).
-    let dir = folder_with(
-        "stall",
-        "stall.json",
-        r#"{"dimension": 2, "box": {"size": [20, 20], "x": "periodic", "y": "periodic"},
-            "radius": 1.0, "positions": [[5, 5], [5, 10]], "velocities": [[1, 0], [1, -1e-9]],
-            "stop": {"collisions": 1}}"#,
-    );
+    let dir = folder_with("stall", "stall.json", STALLING);
     let s = stopped_early(&dir, "stall.json", "stalled", "cell crossings", 120);
     assert_eq!(s["pair_collisions"], 0);
     let limit = edmd_core::Limits::default().max_quiet_events;
     assert_eq!(s["crossings"], limit);
     // The discs crossed cells all the way: the run stopped where the limit says, not earlier.
     assert!(s["time"].as_f64().unwrap() > 1e6);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// Two discs closing at 10⁻⁹: they meet some 10⁹ cell crossings away, so a run stalls.
+const STALLING: &str = r#"{"dimension": 2,
+    "box": {"size": [20, 20], "x": "periodic", "y": "periodic"},
+    "radius": 1.0, "positions": [[5, 5], [5, 10]], "velocities": [[1, 0], [1, -1e-9]],
+    "stop": {"collisions": 1}}"#;
+
+/// The stall guard's count is part of a restart's state: continued from half-way, a stalling
+/// run stalls at the same event as the run itself (before, the continuation crossed a whole
+/// limit's worth of cells again).
+#[test]
+fn a_restart_of_a_stalling_run_stalls_where_the_run_itself_does() {
+    let dir = folder_with("stall-restart", "stall.json", STALLING);
+    let whole = stopped_early(&dir, "stall.json", "stalled", "cell crossings", 120);
+    let half_way = (whole["time"].as_f64().unwrap() / 2.0).to_string();
+    let args = [
+        "run",
+        "stall.json",
+        "--until",
+        &half_way,
+        "--restart",
+        "half.json",
+    ];
+    let (code, stderr) = run_within(&dir, &args, 120);
+    assert_eq!(code, Some(0), "{stderr}");
+    let quiet = summary(&dir.join("half.json"))["restart"]["quiet_events"]
+        .as_u64()
+        .unwrap();
+    let limit = edmd_core::Limits::default().max_quiet_events;
+    assert!(quiet > limit / 4 && quiet < limit, "{quiet}");
+    let rest = stopped_early(&dir, "half.json", "stalled", "cell crossings", 120);
+    assert_eq!(rest["time"], whole["time"]);
+    assert_eq!(rest["crossings"].as_u64().unwrap() + quiet, limit);
     std::fs::remove_dir_all(&dir).unwrap();
 }
 

@@ -93,6 +93,8 @@ pub struct Resume {
     pub now: f64,
     /// Events since the origin last moved.
     pub events_since_rebase: u64,
+    /// Cell crossings since the last collision (the stall guard's count).
+    pub quiet_events: u64,
 }
 
 /// How to run.
@@ -286,7 +288,7 @@ fn build<M: Engine, S: Scheduler<M>, O: Observer>(
 ) -> Simulation<M, S, O> {
     let mut sim = Simulation::new(model, scheduler, observer, opts.start_time);
     if let Some(r) = opts.resume {
-        sim.resume(r.origin, r.now, r.events_since_rebase);
+        sim.resume(r.origin, r.now, r.events_since_rebase, r.quiet_events);
     }
     sim
 }
@@ -678,6 +680,7 @@ pub fn restart_scene<M: Engine, S: Scheduler<M>, O: Observer>(
         sim.origin_parts(),
         sim.now(),
         sim.events_since_rebase(),
+        sim.quiet_events(),
         st.clocks,
         st.history.as_deref(),
         collisions_done,

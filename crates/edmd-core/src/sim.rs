@@ -438,7 +438,8 @@ impl<M: Model, S: Scheduler<M>, O: Observer> Simulation<M, S, O> {
     pub fn quiet_events(&self) -> u64 {
         let (collisions, from) = self.quiet_since;
         if collisions == self.counts.collisions() {
-            self.counts.events - from
+            // Wrapping: a resumed run starts its count below its events (`resume`).
+            self.counts.events.wrapping_sub(from)
         } else {
             0
         }
@@ -495,13 +496,25 @@ impl<M: Model, S: Scheduler<M>, O: Observer> Simulation<M, S, O> {
 
     /// Puts a freshly built simulation back where an interrupted one stood: origin `(high,
     /// low)` (see [`Simulation::origin_parts`]), time `now` on that origin (the model's clocks
-    /// are on it too) and the rebase phase. The queue built by [`Simulation::new`] stays valid:
-    /// predictions are pure functions of the model's state. The collapse detector restarts its
-    /// window at `now`.
-    pub fn resume(&mut self, origin: (f64, f64), now: f64, events_since_rebase: u64) {
+    /// are on it too), the rebase phase and the crossings since the last collision
+    /// ([`Simulation::quiet_events`]: a stalling run stalls where it would have). The queue
+    /// built by [`Simulation::new`] stays valid: predictions are pure functions of the model's
+    /// state. The collapse detector restarts its window at `now`.
+    pub fn resume(
+        &mut self,
+        origin: (f64, f64),
+        now: f64,
+        events_since_rebase: u64,
+        quiet_events: u64,
+    ) {
         self.origin = origin;
         self.now = now;
         self.since_rebase = events_since_rebase;
+        // As if the run so far had been these crossings: the count goes on with the next one.
+        self.quiet_since = (
+            self.counts.collisions(),
+            self.counts.events.wrapping_sub(quiet_events),
+        );
         self.detector = CollapseDetector::new(self.model.len(), now, self.model.dissipative());
     }
 

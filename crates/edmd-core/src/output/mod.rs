@@ -360,6 +360,12 @@ impl OutputSpec {
     }
 }
 
+/// For `skip_serializing_if`, which passes a reference.
+#[allow(clippy::trivially_copy_pass_by_ref)]
+fn is_zero(n: &u64) -> bool {
+    *n == 0
+}
+
 /// Writes a time-stamped `f64` that JSON cannot hold (−∞ as `null`).
 fn opt_finite(x: f64) -> Option<f64> {
     x.is_finite().then_some(x)
@@ -377,6 +383,10 @@ pub struct RestartSpec {
     pub now: f64,
     /// Events since the origin last moved.
     pub events_since_rebase: u64,
+    /// Cell crossings since the last collision, for the stall guard
+    /// ([`crate::Limits::max_quiet_events`]); written only when not 0.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub quiet_events: u64,
     /// Each particle's clock, on the origin.
     pub clocks: Vec<f64>,
     /// The collision rule's per-particle history (TC model: last collision times on the
@@ -394,6 +404,7 @@ impl RestartSpec {
         origin: (f64, f64),
         now: f64,
         events_since_rebase: u64,
+        quiet_events: u64,
         clocks: Vec<f64>,
         history: Option<&[f64]>,
         collisions: u64,
@@ -402,6 +413,7 @@ impl RestartSpec {
             origin: [origin.0, origin.1],
             now,
             events_since_rebase,
+            quiet_events,
             clocks,
             history: history.map(|h| h.iter().map(|&x| opt_finite(x)).collect()),
             collisions,
@@ -453,6 +465,7 @@ impl RestartSpec {
             origin: (self.origin[0], self.origin[1]),
             now: self.now,
             events_since_rebase: self.events_since_rebase,
+            quiet_events: self.quiet_events,
         }
     }
 
