@@ -530,6 +530,63 @@ fn check_state(
             }
         }
     }
+    check_room(positions, velocities, ends, radius, length)
+}
+
+/// Beads that fill their line exactly, between two walls or round a ring, are packed solid:
+/// any motion among them (on a ring: any but one common velocity, which turns the ring as a
+/// whole) is infinitely many collisions at one instant. The collapse detector would stop such a
+/// run, but the input is what is wrong. The test is exact — every gap and end space is 0 —
+/// which the overlap checks before make well defined (each is ≥ 0 there).
+fn check_room(
+    positions: &[f64],
+    velocities: &[f64],
+    ends: Ends,
+    radius: f64,
+    length: f64,
+) -> Result<()> {
+    let sigma = 2.0 * radius;
+    let (n, first, last) = (
+        positions.len(),
+        positions[0],
+        positions[positions.len() - 1],
+    );
+    let gaps_closed = positions.windows(2).all(|w| (w[1] - w[0]) - sigma == 0.0);
+    let (filled, still, (what, noun)) = match ends {
+        Ends::Line {
+            left: End::Wall,
+            right: End::Wall,
+        } => (
+            gaps_closed && first - radius == 0.0 && (length - radius) - last == 0.0,
+            0.0,
+            ("walled line", "line"),
+        ),
+        Ends::Periodic => (
+            gaps_closed && n > 1 && ((first + length) - last) - sigma == 0.0,
+            velocities[0],
+            ("ring", "ring"),
+        ),
+        Ends::Line { .. } => (false, 0.0, ("", "")),
+    };
+    if !filled {
+        return Ok(());
+    }
+    if let Some((k, &v)) = velocities.iter().enumerate().find(|(_, &v)| v != still) {
+        let fix = if matches!(ends, Ends::Periodic) {
+            "one common velocity for every bead"
+        } else {
+            "every bead v = 0"
+        };
+        return Err(EdmdError::scene(
+            "velocities",
+            format!(
+                "the {n} beads of diameter {sigma} fill their {what} of length {length} exactly \
+                 (packed solid: no bead has room to move), but bead {k} moves at v = {v} against \
+                 the others: that is infinitely many collisions at one instant; give {fix}, or \
+                 a longer {noun}"
+            ),
+        ));
+    }
     Ok(())
 }
 

@@ -87,6 +87,7 @@ impl System {
                 }
             }
         }
+        self.check_room(radius)?;
         let wrapped: Vec<Vec2> = self
             .positions
             .iter()
@@ -99,6 +100,38 @@ impl System {
                 distance,
                 contact: 2.0 * radius,
             });
+        }
+        Ok(())
+    }
+
+    /// A walled side exactly one diameter long pins every centre along it: a disc moving along
+    /// that axis would hit the two walls infinitely often at one instant (the collapse detector
+    /// would stop the run, but the input is what is wrong). Motion across a channel as wide as
+    /// its discs is refused; motion along it, single file, is fine.
+    fn check_room(&self, radius: f64) -> Result<()> {
+        for a in 0..2 {
+            let (lo, hi) = self.domain.centre_range(a, radius);
+            if self.domain.is_periodic(a) || lo < hi {
+                continue;
+            }
+            let axis = ["x", "y"][a];
+            if let Some((i, v)) = self
+                .velocities
+                .iter()
+                .enumerate()
+                .find(|(_, v)| v[a] != 0.0)
+            {
+                return Err(EdmdError::scene(
+                    "velocities",
+                    format!(
+                        "disc {i} moves along {axis} (v_{axis} = {}), but the box is as wide as a \
+                         disc along {axis} (L{axis} = {} = its diameter): its centre has no room \
+                         to move along {axis}, and it would hit the walls infinitely often at one \
+                         instant; give every disc v_{axis} = 0, or a wider box",
+                        v[a], self.domain.size[a]
+                    ),
+                ));
+            }
         }
         Ok(())
     }

@@ -200,6 +200,69 @@ fn a_lone_bead_longer_than_its_ring_is_rejected() {
     assert_eq!(code, 0, "{err}");
 }
 
+/// Rods that fill their line exactly and move were run into the collapse detector at t = 0
+/// ("collapse … particles with no room to move"): the input is what is wrong, and says so.
+#[test]
+fn beads_packed_solid_that_move_are_rejected_not_reported_as_a_collapse() {
+    let line = |ends: &str, v: &str| {
+        format!(
+            r#"{{"dimension": 1, "box": {{"length": 3.0{ends}}}, "radius": 0.5,
+                "positions": [0.5, 1.5, 2.5], "velocities": {v}, "stop": {{"time": 10}}}}"#
+        )
+    };
+    assert_rejected(
+        &line("", "[0.0, 1.0, 0.0]"),
+        &[
+            "velocities",
+            "fill their walled line of length 3 exactly",
+            "bead 1 moves at v = 1",
+            "every bead v = 0",
+        ],
+    );
+    let ring = r#", "periodic": true"#;
+    assert_rejected(
+        &line(ring, "[1.0, 1.0, 0.5]"),
+        &[
+            "fill their ring",
+            "bead 2 moves at v = 0.5",
+            "one common velocity",
+        ],
+    );
+    // At rest, turning as a whole, or with an open end to leave by: they run.
+    for ok in [
+        line("", "[0.0, 0.0, 0.0]"),
+        line(ring, "[1.0, 1.0, 1.0]"),
+        line(r#", "right": "open""#, "[1.0, 0.0, 0.0]"),
+    ] {
+        let (code, err) = run_scene(&ok);
+        assert_eq!(code, 0, "{ok}: {err}");
+    }
+}
+
+/// A disc moving across a walled channel exactly as wide as itself hit the walls infinitely
+/// often at one instant (reported as a collapse); along the channel, single file, it runs.
+#[test]
+fn discs_moving_across_a_channel_as_wide_as_they_are_are_rejected() {
+    let channel = |v: &str| {
+        format!(
+            r#"{{"dimension": 2, "box": {{"size": [2, 20], "x": "walls", "y": "periodic"}},
+                "radius": 1.0, "positions": [[1, 5], [1, 10]], "velocities": {v},
+                "stop": {{"time": 10}}}}"#
+        )
+    };
+    assert_rejected(
+        &channel("[[0, 1], [0.5, -1]]"),
+        &[
+            "velocities",
+            "disc 1 moves along x (v_x = 0.5)",
+            "as wide as a disc along x",
+            "v_x = 0",
+        ],
+    );
+    let (code, err) = run_scene(&channel("[[0, 1], [0, -1]]"));
+    assert_eq!(code, 0, "{err}");
+}
+
 #[test]
 fn a_zero_or_negative_box_is_rejected() {
     assert_rejected(&with("box", r#"{"length": 0.0}"#), &["box.length", "> 0"]);

@@ -55,7 +55,8 @@ pub enum EdmdError {
     },
     /// The event rate ran away: infinitely many collisions in finite time. Inelastic collapse,
     /// particles packed with no room to move (an elastic gas can do that too: rods filling
-    /// their line, a disc as wide as its box), or one collision that changes nothing repeated
+    /// their line, a disc as wide as its box; the scene loaders refuse those inputs, a model
+    /// built directly is stopped here), or one collision that changes nothing repeated
     /// (a contact below round-off), so the message names none alone.
     #[error("collapse at t = {time}: {window} events advanced time by only {span:e} (infinitely many collisions in finite time: an inelastic collapse, particles with no room to move, or a contact below round-off); most active particles {particles:?}")]
     Collapse {
