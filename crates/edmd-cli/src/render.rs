@@ -366,7 +366,7 @@ pub struct Taken {
 }
 
 impl Taken {
-    /// The frames, after an error if there are none.
+    /// Itself, or its stop as the error when the run stopped before taking a single frame.
     pub fn nonempty(self) -> Result<Self, Failure> {
         match (&self.stopped, self.frames.is_empty()) {
             (Some(e), true) => Err(Failure::Stopped(e.clone())),

@@ -53,22 +53,6 @@ pub enum EdmdError {
         /// The operating system's message.
         message: String,
     },
-    /// The event rate ran away: infinitely many collisions in finite time. Inelastic collapse,
-    /// particles packed with no room to move (an elastic gas can do that too: rods filling
-    /// their line, a disc as wide as its box; the scene loaders refuse those inputs, a model
-    /// built directly is stopped here), or one collision that changes nothing repeated
-    /// (a contact below round-off), so the message names none alone.
-    #[error("collapse at t = {time}: {window} events advanced time by only {span:e} (infinitely many collisions in finite time: an inelastic collapse, particles with no room to move, or a contact below round-off); most active particles {particles:?}")]
-    Collapse {
-        /// Simulation time at detection.
-        time: f64,
-        /// The number of events in the detection window.
-        window: u64,
-        /// How much time those events spanned.
-        span: f64,
-        /// The particles that took part most often in the last events.
-        particles: Vec<usize>,
-    },
     /// A run asked to reach a time (to draw it, or to sample it) stopped before it: an
     /// inelastic collapse, the collision cap, or collisions that stalled. Not bad input: the
     /// scene is valid, its dynamics ended the run; the CLI exits 3 as for a run that stops early.

@@ -1,6 +1,5 @@
 //! The event loop.
 
-use crate::error::EdmdError;
 use crate::event::{Event, EventKind};
 use crate::model::{Model, Outcome};
 use crate::observe::Observer;
@@ -115,15 +114,20 @@ pub struct CollapseInfo {
     pub particles: Vec<usize>,
 }
 
+/// The event rate ran away: infinitely many collisions in finite time. Inelastic collapse,
+/// particles packed with no room to move (an elastic gas can do that too: rods filling their
+/// line, a disc as wide as its box; the scene loaders refuse those inputs, a model built
+/// directly is stopped here), or one collision that changes nothing repeated (a contact below
+/// round-off), so the message names none alone.
 impl fmt::Display for CollapseInfo {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        let e = EdmdError::Collapse {
-            time: self.time,
-            window: self.window,
-            span: self.span,
-            particles: self.particles.clone(),
-        };
-        write!(f, "{e}")
+        write!(
+            f,
+            "collapse at t = {}: {} events advanced time by only {:e} (infinitely many \
+             collisions in finite time: an inelastic collapse, particles with no room to move, \
+             or a contact below round-off); most active particles {:?}",
+            self.time, self.window, self.span, self.particles
+        )
     }
 }
 
