@@ -148,6 +148,7 @@ impl Drop for GsdWriter {
 /// Reads a GSD file written by [`GsdWriter`] back into frames (positions moved back to the
 /// box `[0, L]`, `f32` precision): what `edmd view` plays.
 pub fn read(path: &Path) -> Result<Vec<Frame>> {
+    check_index(path).map_err(|e| gsd_error(path, format!("not a readable GSD file: {e}")))?;
     let f =
         GsdFile::open(path, hoomd_gsd::file_layer::Mode::Read).map_err(|e| gsd_error(path, e))?;
     let err = |e: hoomd_gsd::file_layer::ReadError| gsd_error(path, e);
@@ -217,6 +218,100 @@ pub fn read(path: &Path) -> Result<Vec<Frame>> {
         });
     }
     Ok(out)
+}
+
+/// Checks a GSD file's header and every entry of its index against the file's length before
+/// `hoomd-gsd` reads it: that crate (1.4) asserts instead of erring on a corrupt entry, checks
+/// only the entries its binary search visits, and slices its memory map unchecked, so a damaged
+/// or truncated file panicked (found by mutating a trajectory: 14 of 200 damaged files). Every
+/// sum and product here is checked. A wrong magic number or version is left to the crate, which
+/// reports those itself.
+fn check_index(path: &Path) -> std::result::Result<(), String> {
+    use std::io::{Read, Seek, SeekFrom};
+    const MAGIC: u64 = 0x65df_65df_65df_65df;
+    let mut file = std::fs::File::open(path).map_err(|e| e.to_string())?;
+    let len = file.metadata().map_err(|e| e.to_string())?.len();
+    let mut header = [0u8; 256];
+    if len < 256 {
+        return Err(format!("{len} bytes, shorter than a GSD header (256)"));
+    }
+    file.read_exact(&mut header).map_err(|e| e.to_string())?;
+    let word = |k: usize| {
+        let mut b = [0u8; 8];
+        b.copy_from_slice(&header[8 * k..8 * k + 8]);
+        u64::from_ne_bytes(b)
+    };
+    if word(0) != MAGIC {
+        return Ok(());
+    }
+    let region = |at: u64, count: u64, size: u64, what: &str| {
+        count
+            .checked_mul(size)
+            .and_then(|bytes| at.checked_add(bytes).map(|end| (bytes, end)))
+            .filter(|&(_, end)| count > 0 && end <= len)
+            .map(|(bytes, _)| bytes)
+            .ok_or_else(|| {
+                format!(
+                    "its {what} ({count} entries at byte {at}) lies outside the file ({len} bytes)"
+                )
+            })
+    };
+    let (index_at, index_bytes) = (word(1), region(word(1), word(2), 32, "index")?);
+    let (names_at, names_bytes) = (word(3), region(word(3), word(4), 64, "name list")?);
+    let read = |file: &mut std::fs::File, at: u64, bytes: u64| {
+        let mut buf = vec![0u8; usize::try_from(bytes).map_err(|e| e.to_string())?];
+        file.seek(SeekFrom::Start(at)).map_err(|e| e.to_string())?;
+        file.read_exact(&mut buf).map_err(|e| e.to_string())?;
+        Ok::<_, String>(buf)
+    };
+    let names = read(&mut file, names_at, names_bytes)?;
+    let n_names = names
+        .split(|&b| b == 0)
+        .take_while(|name| !name.is_empty())
+        .count() as u64;
+    let index = read(&mut file, index_at, index_bytes)?;
+    let (mut last_frame, mut ended) = (0u64, false);
+    for (k, e) in index.chunks_exact(32).enumerate() {
+        let u64_at = |o: usize| u64::from_ne_bytes(e[o..o + 8].try_into().unwrap_or([0; 8]));
+        let (frame, n, location) = (u64_at(0), u64_at(8), u64_at(16));
+        let m = u64::from(u32::from_ne_bytes(e[24..28].try_into().unwrap_or([0; 4])));
+        let id = u64::from(u16::from_ne_bytes([e[28], e[29]]));
+        let (kind, flags) = (e[30], e[31]);
+        if location == 0 {
+            ended = true;
+            continue;
+        }
+        let size = match kind {
+            1 | 5 | 11 => 1,
+            2 | 6 => 2,
+            3 | 7 | 9 => 4,
+            4 | 8 | 10 => 8,
+            _ => return Err(format!("index entry {k} has an unknown data type {kind}")),
+        };
+        let fits = n
+            .checked_mul(m)
+            .and_then(|x| x.checked_mul(size))
+            .and_then(|bytes| location.checked_add(bytes))
+            .is_some_and(|end| location >= 256 && end <= len);
+        let bad = if ended {
+            Some("follows the end of the index".to_string())
+        } else if !fits {
+            Some(format!(
+                "holds {n} × {m} values at byte {location}, outside the file ({len} bytes)"
+            ))
+        } else if frame < last_frame || frame >= word(2) {
+            Some(format!("is of frame {frame}, out of order"))
+        } else if id >= n_names || flags != 0 {
+            Some(format!("names chunk {id} of {n_names} (flags {flags})"))
+        } else {
+            None
+        };
+        if let Some(why) = bad {
+            return Err(format!("index entry {k} {why}"));
+        }
+        last_frame = frame;
+    }
+    Ok(())
 }
 
 #[cfg(test)]

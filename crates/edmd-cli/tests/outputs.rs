@@ -935,6 +935,70 @@ fn an_empty_time_range_for_frames_is_a_usage_error() {
     std::fs::remove_dir_all(&d).unwrap();
 }
 
+/// A damaged GSD trajectory is an error naming the damage, never a panic: `hoomd-gsd` 1.4
+/// asserts on a corrupt index entry and slices its memory map unchecked, and 14 of 200
+/// mutated files (an entry's place or name, a truncation) made `edmd view` panic.
+#[test]
+fn a_damaged_gsd_trajectory_is_an_error_not_a_panic() {
+    let d = dir("damaged-gsd");
+    ok(&edmd(
+        &[
+            "run",
+            &repo("scenes/fig1.json"),
+            "--gsd",
+            "t.gsd",
+            "--every",
+            "5",
+            "--quiet",
+        ],
+        &d,
+    ));
+    ok(&edmd(&["view", "t.gsd", "-o", "v.html"], &d));
+    let good = std::fs::read(d.join("t.gsd")).unwrap();
+    let word = |b: &[u8], at: usize| u64::from_ne_bytes(b[at..at + 8].try_into().unwrap());
+    // The last entry of the index (entries are 32 bytes; unused ones have location 0).
+    let index = word(&good, 8) as usize;
+    let last = (0..word(&good, 16) as usize)
+        .map(|k| index + 32 * k)
+        .take_while(|&e| word(&good, e + 16) != 0)
+        .last()
+        .unwrap();
+    let damaged = |f: &dyn Fn(&mut Vec<u8>)| {
+        let mut b = good.clone();
+        f(&mut b);
+        b
+    };
+    for (what, bytes, words) in [
+        (
+            "an entry far past the end",
+            damaged(&|b| b[last + 16..last + 24].copy_from_slice(&(1u64 << 40).to_ne_bytes())),
+            "outside the file",
+        ),
+        (
+            "an entry naming no chunk",
+            damaged(&|b| b[last + 28..last + 30].copy_from_slice(&u16::MAX.to_ne_bytes())),
+            "names chunk 65535",
+        ),
+        (
+            "an index beyond a truncation",
+            damaged(&|b| b.truncate(index + 64)),
+            "lies outside the file",
+        ),
+    ] {
+        std::fs::write(d.join("d.gsd"), bytes).unwrap();
+        let out = edmd(&["view", "d.gsd", "-o", "d.html"], &d);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{what}: {stderr}");
+        assert!(
+            stderr.contains("not a readable GSD file"),
+            "{what}: {stderr}"
+        );
+        assert!(stderr.contains(words), "{what}: {stderr}");
+        assert!(!d.join("d.html").exists(), "{what}");
+    }
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
 #[test]
 fn view_writes_one_self_contained_page() {
     let d = dir("view");
