@@ -251,7 +251,7 @@ impl Scene {
             // judged where the beads are at the restart time, to the contact tolerance of a state
             // written at a collision (beads in contact to a few ulps).
             Some(r) => {
-                r.validate(positions.len())?;
+                r.validate(positions.len(), start)?;
                 let mut at_now: Vec<f64> = positions
                     .iter()
                     .zip(&velocities)

@@ -225,7 +225,7 @@ impl Scene {
         match &self.restart {
             // Positions at different clocks: overlaps are judged at the restart time when the
             // model is rebuilt (`Discs::restored`).
-            Some(r) => r.validate(n)?,
+            Some(r) => r.validate(n, start)?,
             None => system.check()?,
         }
         let rule = RuleChoice::new(

@@ -376,6 +376,19 @@ fn a_restart_with_clocks_that_contradict_it_is_rejected() {
             "positions must increase",
         ],
     );
+    // An origin that contradicts the scene's `time` (found by mutating restart files: an
+    // origin of −10³⁰⁰ under `"time": 20` ran from −10³⁰⁰ towards the stop, for ever).
+    let mut m = mid.clone();
+    m["restart"]["origin"][0] = (-1e300).into();
+    std::fs::write(d.join("bad.json"), m.to_string()).unwrap();
+    let out = edmd(&["run", "bad.json", "-q"], &d);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("restart") && err.contains("the block puts the state at t = -1e300"),
+        "{err}"
+    );
+    assert!(err.contains("must agree"), "{err}");
     std::fs::remove_dir_all(&d).unwrap();
 }
 

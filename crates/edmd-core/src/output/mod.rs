@@ -420,10 +420,27 @@ impl RestartSpec {
         }
     }
 
-    /// Checks it against `n` particles.
-    pub fn validate(&self, n: usize) -> Result<()> {
+    /// Checks it against `n` particles and the scene's `time`, `start`, which must be the
+    /// time the block gives (`origin + now`, as the writer sums it: a file `edmd run` wrote
+    /// agrees to the bit).
+    pub fn validate(&self, n: usize, start: f64) -> Result<()> {
         crate::scene::all_finite("restart.origin", self.origin)?;
         crate::error::finite(|| "restart.now".into(), self.now)?;
+        // A contradiction here ran the state from the block's time to the scene's stop: an
+        // origin of −10³⁰⁰ in a file whose `time` said 20 ran on for ever.
+        if self.time() != start {
+            return Err(EdmdError::scene(
+                "restart",
+                format!(
+                    "the block puts the state at t = {:?} (origin {:?} + {:?} + now {:?}), but \
+                     the scene's `time` is {start:?}: a restart file's time and block must agree",
+                    self.time(),
+                    self.origin[0],
+                    self.origin[1],
+                    self.now
+                ),
+            ));
+        }
         if self.clocks.len() != n {
             return Err(EdmdError::scene(
                 "restart.clocks",
