@@ -123,7 +123,10 @@ impl FrameSink for GsdWriter {
     }
 
     fn commit(mut self: Box<Self>) -> Result<()> {
-        if let Some(mut f) = self.file.take() {
+        let Some(mut f) = self.file.take() else {
+            return Ok(());
+        };
+        let r = (|| {
             if self.staging.rename_to.is_some() {
                 f.sync_all().map_err(|e| gsd_error(&self.path, e))?;
             }
@@ -132,8 +135,13 @@ impl FrameSink for GsdWriter {
                 std::fs::rename(&self.staging.write, to)
                     .map_err(|e| EdmdError::io(&self.path, &e))?;
             }
+            Ok(())
+        })();
+        // A failed commit leaves no temporary file either (`Drop` no longer sees one).
+        if r.is_err() {
+            self.staging.discard();
         }
-        Ok(())
+        r
     }
 }
 

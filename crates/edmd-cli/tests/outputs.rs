@@ -730,6 +730,76 @@ fn output_key_in_the_scene_and_bad_output_settings() {
     std::fs::remove_dir_all(&d).unwrap();
 }
 
+/// Output settings a run cannot keep are refused before it, with nothing left behind (found by
+/// mutating the `output` key): an empty file name wrote `..PID.tmp` and left it there when the
+/// rename failed; thermo rows every 10⁻⁹ over 30 time units (3·10¹⁰ rows) ran for ever; frames
+/// every 5·10⁻³²⁴ are below the resolution of the times.
+#[test]
+fn output_files_without_a_name_and_intervals_a_run_cannot_keep_are_refused() {
+    let d = dir("unkeepable");
+    std::fs::copy(repo("scenes/chain-box.json"), d.join("box.json")).unwrap();
+    let refused = |args: &[&str], code: i32, words: &[&str]| {
+        let out = edmd(args, &d);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(code), "{args:?}: {err}");
+        for w in words {
+            assert!(err.contains(w), "{args:?}: `{w}` missing from {err}");
+        }
+        let left: Vec<_> = std::fs::read_dir(&d)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .filter(|f| f != "box.json")
+            .collect();
+        assert!(left.is_empty(), "{args:?} left {left:?}");
+    };
+    refused(
+        &["run", "box.json", "-q", "--events", ""],
+        1,
+        &["``", "names no file"],
+    );
+    refused(
+        &[
+            "run",
+            "box.json",
+            "-q",
+            "--thermo",
+            "..",
+            "--thermo-every",
+            "1",
+        ],
+        1,
+        &["names no file"],
+    );
+    let until = ["run", "box.json", "-q", "--until", "30"];
+    refused(
+        &[&until[..], &["--thermo", "t.csv", "--thermo-every", "1e-9"]].concat(),
+        2,
+        &["thermo rows every 1e-9", "3.000e10", "more than 10⁹"],
+    );
+    refused(
+        &[&until[..], &["--xyz", "t.xyz", "--every", "5e-324"]].concat(),
+        2,
+        &["trajectory frames every 5e-324", "below the resolution"],
+    );
+    // At 10⁻⁶ over the same 30 time units (3·10⁷ rows) the interval is kept.
+    let out = edmd(
+        &[
+            "run",
+            "box.json",
+            "-q",
+            "--until",
+            "0.001",
+            "--thermo",
+            "t.csv",
+            "--thermo-every",
+            "1e-6",
+        ],
+        &d,
+    );
+    ok(&out);
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
 /// Two outputs naming one file lost one of them (the collision log under the summary, or both
 /// trajectories and the thermo log through one temporary file, with a confusing error after
 /// the run), and a summary named as the scene replaced the scene: each is refused before the

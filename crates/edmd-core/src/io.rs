@@ -35,6 +35,14 @@ pub struct Staging {
 impl Staging {
     /// Decides how to write `path` (see the module docs).
     pub fn for_path(path: &Path) -> Result<Self> {
+        // An empty name, a folder's trailing slash or `..`: there is nothing to rename to (the
+        // temporary file of "" was "..PID.tmp" here, and stayed when the rename failed).
+        if path.file_name().is_none() {
+            return Err(EdmdError::Io {
+                path: format!("`{}`", path.display()),
+                message: "names no file (an empty name, a folder or `..`)".into(),
+            });
+        }
         match std::fs::metadata(path) {
             Ok(m) if m.is_dir() => Err(EdmdError::Io {
                 path: path.display().to_string(),
@@ -153,7 +161,11 @@ impl AtomicFile {
             let f = out.into_inner().map_err(|e| e.into_error())?;
             self.staging.commit(&f)
         })();
-        r.map_err(|e| EdmdError::io(&path, &e))
+        // A failed commit leaves no temporary file either (`Drop` no longer sees one).
+        r.map_err(|e| {
+            self.staging.discard();
+            EdmdError::io(&path, &e)
+        })
     }
 }
 
@@ -186,6 +198,28 @@ mod tests {
         assert_eq!(std::fs::read_to_string(&p).unwrap(), "y\n");
         write_atomic(&p, b"z").unwrap();
         assert_eq!(std::fs::read_to_string(&p).unwrap(), "z");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn a_commit_that_cannot_rename_and_a_path_without_a_file_name_leave_nothing_behind() {
+        let dir = std::env::temp_dir().join(format!("edmd-io-fail-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let p = dir.join("a.csv");
+        let mut f = AtomicFile::create(&p).unwrap();
+        writeln!(f.writer(), "x").unwrap();
+        // A folder took the name meanwhile: the rename fails, and its temporary file goes.
+        std::fs::create_dir(&p).unwrap();
+        assert!(f.commit().is_err());
+        let names: Vec<_> = std::fs::read_dir(&dir)
+            .unwrap()
+            .map(|e| e.unwrap().file_name())
+            .collect();
+        assert_eq!(names, ["a.csv"]);
+        for bad in ["", "..", "/"] {
+            let e = Staging::for_path(Path::new(bad)).unwrap_err().to_string();
+            assert!(e.contains("names no file"), "{bad}: {e}");
+        }
         std::fs::remove_dir_all(&dir).unwrap();
     }
 

@@ -380,6 +380,7 @@ where
     let mut sim = sim;
     let ke0 = sim.model.kinetic_energy();
     let start = sim.time();
+    check_intervals(&outputs, start, opts.stop)?;
     let clock = Instant::now();
     // Wall time the event loop spends on outputs (frames taken and handed over, thermo rows,
     // restart files): what outputs cost the run when trajectory writers have a core of their
@@ -558,6 +559,62 @@ where
         interrupted,
         restart_file: restart_path.filter(|_| scene.is_some()),
     })
+}
+
+/// Refuses an output interval the run cannot keep: below the resolution of the run's times
+/// (2⁻⁴⁰ of the largest of its start and its stop time, 2¹² ulps: at 5·10⁻³²⁴ the grid
+/// `k · every` stops advancing, or overflows and stops sampling without a word; a restart at
+/// t = 10¹⁰ with frames every 10⁻⁹ stood still), or, under a time stop, asking for more than
+/// 10⁹ samples (thermo rows every 10⁻⁹ over 30 time units are 3·10¹⁰ of them, some 3 TB and a
+/// run that would not end; 10⁹ rows are already ~100 GB). A collision stop's end is not known before the run: only its start is compared.
+fn check_intervals(outputs: &Outputs<'_>, start: f64, stop: Stop) -> Result<()> {
+    let end = match stop {
+        Stop::Time(t) => t,
+        _ => f64::NAN,
+    };
+    let every = outputs
+        .samplers
+        .iter()
+        .filter_map(|s| match s.schedule {
+            Schedule::Every(dt) => Some(("trajectory frames", dt)),
+            Schedule::Times(_) => None,
+        })
+        .chain(outputs.thermo.as_ref().map(|(_, dt)| ("thermo rows", *dt)))
+        .chain(
+            outputs
+                .restart
+                .as_ref()
+                .and_then(|(_, dt)| dt.map(|dt| ("restart files", dt))),
+        );
+    let scale = if end.is_finite() {
+        start.abs().max(end.abs())
+    } else {
+        start.abs()
+    };
+    let floor = scale * (-40f64).exp2();
+    for (what, dt) in every {
+        if dt < floor {
+            return Err(EdmdError::scene(
+                "output",
+                format!(
+                    "{what} every {dt:?}: below the resolution of the run's times (t up to \
+                     {scale:?} takes intervals from {floor:.3e}); give a longer interval"
+                ),
+            ));
+        }
+        let count = (end - start) / dt;
+        if count > 1e9 {
+            return Err(EdmdError::scene(
+                "output",
+                format!(
+                    "{what} every {dt:?} are {count:.3e} of them from t = {start:?} to the stop \
+                     at {end:?}, more than 10⁹ (a run that would not end, or fill the disk); give \
+                     a longer interval"
+                ),
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// How a run under `stop` ends when no event is left: a collision stop short of its count, a
