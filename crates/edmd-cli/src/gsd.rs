@@ -231,7 +231,7 @@ pub fn read(path: &Path) -> Result<Vec<Frame>> {
 /// Checks a GSD file's header and every entry of its index against the file's length before
 /// `hoomd-gsd` reads it: that crate (1.4) asserts instead of erring on a corrupt entry, checks
 /// only the entries its binary search visits, and slices its memory map unchecked, so a damaged
-/// or truncated file panicked (found by mutating a trajectory: 14 of 200 damaged files). Every
+/// or truncated file panicked (found by mutating a trajectory: 14 of 196 damaged files). Every
 /// sum and product here is checked. A wrong magic number or version is left to the crate, which
 /// reports those itself.
 fn check_index(path: &Path) -> std::result::Result<(), String> {

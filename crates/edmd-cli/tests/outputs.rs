@@ -1019,7 +1019,7 @@ fn an_empty_time_range_for_frames_is_a_usage_error() {
 }
 
 /// A damaged GSD trajectory is an error naming the damage, never a panic: `hoomd-gsd` 1.4
-/// asserts on a corrupt index entry and slices its memory map unchecked, and 14 of 200
+/// asserts on a corrupt index entry and slices its memory map unchecked, and 14 of 196
 /// mutated files (an entry's place or name, a truncation) made `edmd view` panic.
 #[test]
 fn a_damaged_gsd_trajectory_is_an_error_not_a_panic() {
