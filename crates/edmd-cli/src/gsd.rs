@@ -126,22 +126,14 @@ impl FrameSink for GsdWriter {
         let Some(mut f) = self.file.take() else {
             return Ok(());
         };
-        let r = (|| {
-            if self.staging.rename_to.is_some() {
-                f.sync_all().map_err(|e| gsd_error(&self.path, e))?;
-            }
-            drop(f);
-            if let Some(to) = &self.staging.rename_to {
-                std::fs::rename(&self.staging.write, to)
-                    .map_err(|e| EdmdError::io(&self.path, &e))?;
-            }
-            Ok(())
-        })();
-        // A failed commit leaves no temporary file either (`Drop` no longer sees one).
-        if r.is_err() {
-            self.staging.discard();
-        }
-        r
+        // Synced and closed before the rename; a failure removes the temporary file.
+        self.staging
+            .commit_with(|| {
+                let synced = f.sync_all().map_err(std::io::Error::other);
+                drop(f);
+                synced
+            })
+            .map_err(|e| EdmdError::io(&self.path, &e))
     }
 }
 

@@ -72,11 +72,21 @@ impl Staging {
     /// Makes the written file durable under its final name: `sync_all` on `file` (skipped
     /// for devices and pipes, which cannot be synced), then the rename.
     pub fn commit(&self, file: &std::fs::File) -> std::io::Result<()> {
-        if let Some(to) = &self.rename_to {
-            file.sync_all()?;
-            std::fs::rename(&self.write, to)?;
+        self.commit_with(|| file.sync_all())
+    }
+
+    /// [`Staging::commit`] for a writer that syncs itself: `sync` (not called for devices and
+    /// pipes), then the rename. A failure removes the temporary file, so that no caller leaves
+    /// one behind (a commit that could not rename once did).
+    pub fn commit_with(&self, sync: impl FnOnce() -> std::io::Result<()>) -> std::io::Result<()> {
+        let Some(to) = &self.rename_to else {
+            return Ok(());
+        };
+        let r = sync().and_then(|()| std::fs::rename(&self.write, to));
+        if r.is_err() {
+            self.discard();
         }
-        Ok(())
+        r
     }
 
     /// Removes the temporary file of an abandoned write (nothing for in-place targets).
@@ -161,7 +171,8 @@ impl AtomicFile {
             let f = out.into_inner().map_err(|e| e.into_error())?;
             self.staging.commit(&f)
         })();
-        // A failed commit leaves no temporary file either (`Drop` no longer sees one).
+        // A failed flush leaves no temporary file either (`Drop` no longer sees one; a failed
+        // rename has removed it already).
         r.map_err(|e| {
             self.staging.discard();
             EdmdError::io(&path, &e)
