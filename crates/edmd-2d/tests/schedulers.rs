@@ -237,3 +237,63 @@ fn the_calendar_and_ladder_look_ahead_of_a_large_box_keeps_the_sequence() {
         assert_same_prefix(&queue, &ladder, &format!("{boundary:?} φ = {phi}: ladder"));
     }
 }
+
+/// The collision sequence under scheduler `S`, stopped at `pauses` on the way and asked each
+/// time for the next event with no horizon, which is then put back, as a run checks for
+/// quiescence between its outputs (`Scheduler::put_back`).
+fn run_asked_at_pauses<S: Scheduler<Discs<Elastic>>>(
+    s: &System,
+    scheduler: S,
+    pauses: &[f64],
+    collisions: u64,
+) -> Record {
+    let mut sim = Simulation::new(
+        Discs::new(s, Elastic).unwrap(),
+        scheduler,
+        EventRecord::default(),
+        0.0,
+    )
+    .with_rebase_every(u64::MAX);
+    for &t in pauses {
+        sim.run(Stop::Time(t));
+        let e = sim.scheduler.next(&sim.model, f64::INFINITY);
+        let e = e.expect("a fluid always has a next event");
+        assert!(e.time >= t, "the next event comes after the pause");
+        sim.scheduler.put_back(&sim.model, e);
+    }
+    sim.run(Stop::Collisions(collisions));
+    bits(sim.observer)
+}
+
+#[test]
+fn an_event_taken_and_put_back_comes_next_again_under_every_scheduler() {
+    let s = common::system([Boundary::Periodic, Boundary::Walls], 100, 0.4, 71);
+    let k = 5_000;
+    let pauses: Vec<f64> = (1..=40).map(|p| 0.05 * f64::from(p)).collect();
+    let heap = run_with(&s, EventHeap::new(), k);
+    assert_eq!(heap.len() as u64, k);
+    let asked = [
+        (
+            "heap",
+            run_asked_at_pauses(&s, EventHeap::new(), &pauses, k),
+        ),
+        ("all-pairs", run_asked_at_pauses(&s, AllPairs, &pauses, k)),
+        (
+            "earliest-event queue",
+            run_asked_at_pauses(&s, EarliestEventQueue::new(), &pauses, k),
+        ),
+        (
+            "calendar",
+            run_asked_at_pauses(&s, CalendarQueue::new(), &pauses, k),
+        ),
+        (
+            "ladder",
+            run_asked_at_pauses(&s, LadderQueue::new(), &pauses, k),
+        ),
+    ];
+    for (name, got) in &asked {
+        assert_same_prefix(&heap, got, &format!("{name}, asked at the pauses"));
+        // The pauses' collisions come on top of the `k` the last stop asks for.
+        assert!(got.len() > heap.len(), "{name}: {} collisions", got.len());
+    }
+}

@@ -527,6 +527,9 @@ impl<M: Model> Scheduler<M> for LadderQueue {
         next_entry(self, model, horizon)
     }
 
+    /// Nothing to take back: `next` leaves the entry in place until `update` replaces it.
+    fn put_back(&mut self, _model: &M, _e: Event) {}
+
     #[inline]
     fn update(&mut self, model: &M, outcome: Outcome) {
         replace_entries(self, model, outcome);

@@ -627,14 +627,16 @@ fn ran_out(stop: Stop) -> Status {
 }
 
 /// Is there no further event at all? Asks the scheduler for one with no horizon; if there is,
-/// the queue is rebuilt from the state (predictions are pure functions of it, so nothing
-/// changes but the stale entries).
+/// it is put back ([`Scheduler::put_back`]: O(1) for the queues here, where a rebuild of the
+/// whole queue after each output time of a quiescent stop was O(N)).
 fn quiescent<M: Engine, S: Scheduler<M>, O: Observer>(sim: &mut Simulation<M, S, O>) -> bool {
-    let next = sim.scheduler.next(&sim.model, f64::INFINITY);
-    if next.is_some() {
-        sim.scheduler.rebuild(&sim.model);
+    match sim.scheduler.next(&sim.model, f64::INFINITY) {
+        Some(e) => {
+            sim.scheduler.put_back(&sim.model, e);
+            false
+        }
+        None => true,
     }
-    next.is_none()
 }
 
 fn thermo_row<M: Engine, S: Scheduler<M>, O: Observer, G: Fn(&O) -> &Tally>(

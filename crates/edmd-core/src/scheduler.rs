@@ -17,8 +17,18 @@ use std::collections::BinaryHeap;
 pub trait Scheduler<M: Model> {
     /// Forgets everything and predicts from the model's current state.
     fn rebuild(&mut self, model: &M);
-    /// Removes and returns the earliest valid event if it happens no later than `horizon`.
+    /// Removes and returns the earliest valid event if it happens no later than `horizon`:
+    /// the caller carries it out and reports with [`Scheduler::update`], or hands it back with
+    /// [`Scheduler::put_back`].
     fn next(&mut self, model: &M, horizon: f64) -> Option<Event>;
+    /// Takes back `e`, which [`Scheduler::next`] has just returned and which was not carried
+    /// out (the run only asked whether any event is left): the next call of `next` returns it
+    /// again. By default the schedule is predicted anew from the model, which is always right
+    /// but costs O(N); the queues here override it with what their `next` took.
+    fn put_back(&mut self, model: &M, e: Event) {
+        let _ = e;
+        self.rebuild(model);
+    }
     /// Learns what an executed event changed.
     fn update(&mut self, model: &M, outcome: Outcome);
     /// Events held (valid or stale), for memory accounting.
@@ -102,6 +112,12 @@ impl<M: Model> Scheduler<M> for EventHeap {
         self.compact(model);
     }
 
+    /// The heap's `next` popped `e`: it goes back in (the heap orders by the event alone, so
+    /// it comes out again where it would have).
+    fn put_back(&mut self, _model: &M, e: Event) {
+        self.push(e);
+    }
+
     fn pending(&self) -> usize {
         self.heap.len()
     }
@@ -130,6 +146,9 @@ impl<M: Model> Scheduler<M> for AllPairs {
     }
 
     fn update(&mut self, _model: &M, _outcome: Outcome) {}
+
+    /// Nothing to take back: every `next` scans the model afresh.
+    fn put_back(&mut self, _model: &M, _e: Event) {}
 
     fn pending(&self) -> usize {
         0
@@ -349,6 +368,9 @@ impl<M: Model> Scheduler<M> for EarliestEventQueue {
     fn next(&mut self, model: &M, horizon: f64) -> Option<Event> {
         next_entry(self, model, horizon)
     }
+
+    /// Nothing to take back: `next` leaves the entry in place until `update` replaces it.
+    fn put_back(&mut self, _model: &M, _e: Event) {}
 
     #[inline]
     fn update(&mut self, model: &M, outcome: Outcome) {
