@@ -22,15 +22,7 @@ fn bits(r: EventRecord) -> Record {
 
 /// The collision sequence under scheduler `S`.
 fn run_with<S: Scheduler<Discs<Elastic>>>(s: &System, scheduler: S, collisions: u64) -> Record {
-    let mut sim = Simulation::new(
-        Discs::new(s, Elastic).unwrap(),
-        scheduler,
-        EventRecord::default(),
-        0.0,
-    )
-    .with_rebase_every(u64::MAX);
-    sim.run(Stop::Collisions(collisions));
-    bits(sim.observer)
+    run_asked_at_pauses(s, scheduler, &[], collisions)
 }
 
 /// Asserts that `got` carries out `expected`'s collisions, naming the first that differs.
@@ -240,7 +232,7 @@ fn the_calendar_and_ladder_look_ahead_of_a_large_box_keeps_the_sequence() {
 
 /// The collision sequence under scheduler `S`, stopped at `pauses` on the way and asked each
 /// time for the next event with no horizon, which is then put back, as a run checks for
-/// quiescence between its outputs (`Scheduler::put_back`).
+/// quiescence between its outputs (`Scheduler::put_back`); then `collisions` more.
 fn run_asked_at_pauses<S: Scheduler<Discs<Elastic>>>(
     s: &System,
     scheduler: S,
