@@ -20,6 +20,21 @@ fn bits(r: EventRecord) -> Record {
         .collect()
 }
 
+/// The discs of `s` under scheduler `S`, recording their collisions, the time origin never
+/// moved.
+fn simulation<S: Scheduler<Discs<Elastic>>>(
+    s: &System,
+    scheduler: S,
+) -> Simulation<Discs<Elastic>, S, EventRecord> {
+    Simulation::new(
+        Discs::new(s, Elastic).unwrap(),
+        scheduler,
+        EventRecord::default(),
+        0.0,
+    )
+    .with_rebase_every(u64::MAX)
+}
+
 /// The collision sequence under scheduler `S`.
 fn run_with<S: Scheduler<Discs<Elastic>>>(s: &System, scheduler: S, collisions: u64) -> Record {
     run_asked_at_pauses(s, scheduler, &[], collisions)
@@ -32,21 +47,9 @@ fn assert_same_prefix(expected: &Record, got: &Record, what: &str) {
 }
 
 fn sequences(s: &System, collisions: u64) -> (Record, Record) {
-    let mut q = Simulation::new(
-        Discs::new(s, Elastic).unwrap(),
-        EventHeap::new(),
-        EventRecord::default(),
-        0.0,
-    )
-    .with_rebase_every(u64::MAX);
+    let mut q = simulation(s, EventHeap::new());
     q.run(Stop::Collisions(collisions));
-    let mut a = Simulation::new(
-        Discs::new(s, Elastic).unwrap(),
-        AllPairs,
-        EventRecord::default(),
-        0.0,
-    )
-    .with_rebase_every(u64::MAX);
+    let mut a = simulation(s, AllPairs);
     a.run(Stop::Collisions(collisions));
     assert!(
         q.counts().crossings > a.counts().crossings,
@@ -239,13 +242,7 @@ fn run_asked_at_pauses<S: Scheduler<Discs<Elastic>>>(
     pauses: &[f64],
     collisions: u64,
 ) -> Record {
-    let mut sim = Simulation::new(
-        Discs::new(s, Elastic).unwrap(),
-        scheduler,
-        EventRecord::default(),
-        0.0,
-    )
-    .with_rebase_every(u64::MAX);
+    let mut sim = simulation(s, scheduler);
     for &t in pauses {
         sim.run(Stop::Time(t));
         let e = sim.scheduler.next(&sim.model, f64::INFINITY);
