@@ -3,7 +3,7 @@
 
 mod common;
 
-use common::{constant, OPEN, WALLS};
+use common::{constant, OPEN, WALLS, WALL_OPEN};
 use edmd_1d::{Chain, Scene};
 use edmd_core::{
     AllPairs, CalendarQueue, Constant, EarliestEventQueue, Elastic, Event, EventHeap, EventRecord,
@@ -143,11 +143,10 @@ fn random_chain(
     ))
 }
 
-fn sequence<S: Scheduler<Chain<Constant>>>(
-    p: &edmd_1d::scene::Prepared,
-    s: S,
-    e: f64,
-) -> Vec<(f64, bool, usize, usize)> {
+/// Collisions as [`EventRecord`] keeps them: time, whether a pair, the two particles.
+type Log = Vec<(f64, bool, usize, usize)>;
+
+fn sequence<S: Scheduler<Chain<Constant>>>(p: &edmd_1d::scene::Prepared, s: S, e: f64) -> Log {
     let mut sim = Simulation::new(p.chain(constant(e, e)), s, EventRecord::default(), 0.0);
     sim.run(Stop::Collisions(3000));
     sim.observer.events
@@ -174,6 +173,36 @@ fn priority_queues_and_all_pairs_scan_give_identical_event_sequences() {
         assert_eq!(a, b, "seed {seed}: heap vs all-pairs");
         assert_eq!(c, b, "seed {seed}: earliest-event queue vs all-pairs");
     }
+}
+
+/// 300 point beads at unit gaps, all at −1 towards a wall at 0, the far end open: the
+/// collisions come in waves of exactly simultaneous events (the beads' velocities pass through
+/// each other, so bead k's reflected path meets bead j's at t = (j + k)/2: every pair with the
+/// same j + k at one instant), N(N+1)/2 in all, and every bead leaves at +1. Each wave lands
+/// in one bucket of the calendar and of the ladder whatever their widths, and their current
+/// buckets' heaps must hand the wave out in the exact tie order: the heap's sequence, bit for
+/// bit.
+#[test]
+fn waves_of_simultaneous_collisions_leave_in_the_same_order_under_every_queue() {
+    fn cascade<S: Scheduler<Chain<Elastic>>>(s: S) -> (Log, Vec<f64>) {
+        let x: Vec<f64> = (1..=300).map(f64::from).collect();
+        let chain = Chain::new(&x, &[-1.0; 300], 0.0, 1.0, 600.0, WALL_OPEN, Elastic);
+        let mut sim = Simulation::new(chain, s, EventRecord::default(), 0.0);
+        sim.run(Stop::Quiescent);
+        (sim.observer.events, sim.model.velocities())
+    }
+    let heap = cascade(EventHeap::new());
+    assert_eq!(heap.0.len(), 300 * 301 / 2);
+    assert!(heap.1.iter().all(|&u| u == 1.0));
+    let mut wave = std::collections::HashMap::new();
+    for e in &heap.0 {
+        *wave.entry(e.0.to_bits()).or_insert(0) += 1;
+    }
+    // The widest wave, at t = 301/2: the pairs (k, 301 − k), k = 1 … 150.
+    assert_eq!(wave.values().max(), Some(&150));
+    assert_eq!(cascade(CalendarQueue::new()), heap);
+    assert_eq!(cascade(LadderQueue::new()), heap);
+    assert_eq!(cascade(EarliestEventQueue::new()), heap);
 }
 
 /// `Chain::earliest` answers an inner bead from its two contact times alone; it must be the

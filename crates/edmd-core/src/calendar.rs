@@ -9,6 +9,7 @@
 //! Every bucket holds a single time range, so events leave in exactly the order of
 //! [`crate::Event`]: the sequence is bit-identical to the other schedulers'.
 
+use crate::bucket_heap::BucketHeap;
 use crate::event::{Event, EventKind};
 use crate::model::{Model, Outcome};
 use crate::scheduler::{
@@ -128,6 +129,7 @@ pub struct CalendarQueue {
     overflow: u32,
     overflow_min: u64,
     in_ring: usize,
+    /// The current bucket's heap ([`BucketHeap`]).
     current: Vec<u32>,
     base: f64,
     inv_width: f64,
@@ -203,114 +205,30 @@ impl CalendarQueue {
             .event(p, self.kinds[p as usize])
     }
 
-    /// Whether `a`'s entry comes before `b`'s in the event order: the times decide but for an
-    /// exact tie (or a NaN), which the whole events settle.
-    #[inline]
-    fn less(&self, a: u32, b: u32) -> bool {
-        let (ta, tb) = (
-            self.nodes[a as usize].entry.time,
-            self.nodes[b as usize].entry.time,
-        );
-        earlier(ta, tb, || self.entry(a) < self.entry(b))
-    }
-
-    #[inline]
-    fn heap_place(&mut self, k: usize, p: u32) {
-        self.current[k] = p;
-        self.nodes[p as usize].prev = k as u32;
-    }
-
-    fn sift_up(&mut self, mut k: usize) {
-        let p = self.current[k];
-        while k > 0 {
-            let parent = (k - 1) / 2;
-            let q = self.current[parent];
-            if !self.less(p, q) {
-                break;
-            }
-            self.heap_place(k, q);
-            k = parent;
-        }
-        self.heap_place(k, p);
-    }
-
-    fn sift_down(&mut self, mut k: usize) {
-        let n = self.current.len();
-        let p = self.current[k];
-        loop {
-            let l = 2 * k + 1;
-            if l >= n {
-                break;
-            }
-            let c = if l + 1 < n && self.less(self.current[l + 1], self.current[l]) {
-                l + 1
-            } else {
-                l
-            };
-            let q = self.current[c];
-            if !self.less(q, p) {
-                break;
-            }
-            self.heap_place(k, q);
-            k = c;
-        }
-        self.heap_place(k, p);
-    }
-
-    #[inline]
-    fn heap_push(&mut self, p: u32) {
-        self.current.push(p);
-        let k = self.current.len() - 1;
-        // The bucket's heap is small (about one entry at the front of the queue): the first
-        // entry, or one that does not beat its parent, is placed without the sift's call.
-        if k == 0 || !self.less(p, self.current[(k - 1) / 2]) {
-            self.heap_place(k, p);
-        } else {
-            self.sift_up(k);
-        }
-    }
-
-    /// Takes particle `p`'s entry out of the current bucket's heap. Inlined, with the sift out
-    /// of line: the usual removal, the root of a heap of one or two (the event just carried
-    /// out), needs no sift, and with the sift's calls inlined [`CalendarQueue::detach`] saved
-    /// and restored six registers on every call, for a ring entry's unlink too.
-    #[inline]
-    fn heap_remove(&mut self, p: u32) {
-        let k = self.nodes[p as usize].prev as usize;
-        let last = self.current.pop().unwrap_or(NONE);
-        if k < self.current.len() {
-            // The last entry fills the hole.
-            self.heap_place(k, last);
-            if k > 0 || self.current.len() > 1 {
-                self.heap_settle(k, last);
-            }
-        }
-    }
-
-    /// Moves `last`, just put in the hole at `k`, to its place: up if it beats the hole's
-    /// parent, else down.
+    /// [`BucketHeap::heap_push`] out of line, for [`CalendarQueue::attach_at`]: inlined, the
+    /// heap's register saves cost every call, for a ring entry too (+26 instructions a
+    /// collision in the 10⁵-rod chain, +5 %). The walk to the next bucket, which fills the
+    /// heap, has it inlined.
     #[inline(never)]
-    fn heap_settle(&mut self, k: usize, last: u32) {
-        if k > 0 && self.less(last, self.current[(k - 1) / 2]) {
-            self.sift_up(k);
-        } else if 2 * k + 1 < self.current.len() {
-            self.sift_down(k);
-        }
+    fn heap_push_out_of_line(&mut self, p: u32) {
+        self.heap_push(p);
     }
 
     // ---- placing entries ----
 
     fn detach(&mut self, p: u32) {
-        match self.nodes[p as usize].entry.place {
+        // The place is cleared first, while the node is at hand: cleared after the heap's
+        // removal, it cost another bounds check and two more saved registers a call.
+        let place = std::mem::replace(&mut self.nodes[p as usize].entry.place, NOWHERE);
+        match place {
             NOWHERE => {}
-            CURRENT => self.heap_remove(p),
+            CURRENT => self.heap_remove(p, self.nodes[p as usize].prev),
             OVERFLOW => self.unlink(ListHead::Overflow, p),
             slot => {
                 self.unlink(ListHead::Ring(slot as usize), p);
                 self.in_ring -= 1;
             }
         }
-        self.nodes[p as usize].entry.place = NOWHERE;
     }
 
     fn attach(&mut self, p: u32) {
@@ -327,7 +245,7 @@ impl CalendarQueue {
         let k = k.max(self.bucket);
         if k == self.bucket {
             self.nodes[p as usize].entry.place = CURRENT;
-            self.heap_push(p);
+            self.heap_push_out_of_line(p);
         } else if k - self.bucket < self.heads.len() as u64 {
             let slot = (k & self.mask) as usize;
             self.nodes[p as usize].entry.place = slot as Place;
@@ -509,6 +427,34 @@ enum ListHead {
     Overflow,
 }
 
+impl BucketHeap for CalendarQueue {
+    /// The times decide but for an exact tie (or a NaN), which the whole events settle.
+    #[inline(always)]
+    fn less(&self, a: u32, b: u32) -> bool {
+        let (ta, tb) = (
+            self.nodes[a as usize].entry.time,
+            self.nodes[b as usize].entry.time,
+        );
+        earlier(ta, tb, || self.entry(a) < self.entry(b))
+    }
+
+    /// In the node's `prev`: an entry in the heap is in no list.
+    #[inline(always)]
+    fn set_place(&mut self, p: u32, k: u32) {
+        self.nodes[p as usize].prev = k;
+    }
+
+    #[inline(always)]
+    fn heap(&self) -> &[u32] {
+        &self.current
+    }
+
+    #[inline(always)]
+    fn heap_mut(&mut self) -> &mut Vec<u32> {
+        &mut self.current
+    }
+}
+
 impl EntryPerParticle for CalendarQueue {
     /// Always inlined: once the node's packing made the move longer the compiler called it,
     /// +40 instructions a collision in 1D.
@@ -531,7 +477,7 @@ impl EntryPerParticle for CalendarQueue {
         if !self.advance() {
             return None;
         }
-        let p = self.current[0];
+        let p = self.heap_first()?;
         Some((p as usize, self.entry(p)))
     }
 
@@ -566,9 +512,9 @@ impl<M: Model> Scheduler<M> for CalendarQueue {
         self.mask = buckets as u64 - 1;
         self.heads.clear();
         self.heads.resize(buckets, NONE);
-        self.current.clear();
         // The current bucket holds about one entry; room for many more up front keeps the
         // event loop from growing it when one bucket happens to gather a crowd.
+        self.current.clear();
         self.current.reserve(CURRENT_ROOM.min(n));
         self.overflow = NONE;
         self.overflow_min = u64::MAX;

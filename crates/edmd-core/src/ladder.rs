@@ -11,14 +11,15 @@
 //! behind, recognised as stale when its bucket comes up because the entry is no longer due
 //! there. So a move writes the end of one log (a few hundred of them are in use, their ends
 //! all in the cache) instead of a random bucket head and the list neighbours of two nodes, and
-//! an epoch's tickets are read in one pass. The current bucket is kept ordered by the full
-//! event order, so events leave in exactly the order of [`crate::Event`]: bit-identical to the
-//! other schedulers'.
+//! an epoch's tickets are read in one pass. The current bucket is a heap in the full event
+//! order, the calendar's (the crate's `bucket_heap`), so events leave in exactly the order of
+//! [`crate::Event`]: bit-identical to the other schedulers'.
 //!
 //! Faster than the calendar once the particles outgrow the cache (from ~10⁵), 1–16 % slower
 //! while they fit (for about the same instructions): [`LADDER_FROM`] says where the default
 //! switches.
 
+use crate::bucket_heap::BucketHeap;
 use crate::calendar::{bucket_index, front_width, Entry};
 use crate::event::{Event, EventKind};
 use crate::model::{Model, Outcome};
@@ -45,7 +46,7 @@ const IN_EPOCH: u64 = EPOCH as u64 - 1;
 const BUCKET_ROOM: usize = 32;
 /// Tickets a chunk of the logs' pool holds (2 KiB).
 const CHUNK: usize = 256;
-/// Entries the current bucket's list has room for from the start.
+/// Entries the current bucket's heap has room for from the start.
 const NOW_ROOM: usize = 1024;
 
 /// Room for the far log of `n` particles: its limit before it is thinned is at most 2N (one
@@ -64,18 +65,29 @@ fn pool_room(n: usize, logs: usize) -> usize {
     (8 * n).div_ceil(CHUNK) + logs
 }
 
-/// A particle's entry.
+/// A particle's entry. Its `place` is its position in the current bucket's heap
+/// (`LadderQueue::now`), or [`OUT`].
 #[derive(Debug, Clone, Copy)]
 #[repr(align(32))]
 struct Record {
     entry: Entry,
     kind: EventKind,
-    /// Whether the entry sits in the current bucket (`LadderQueue::now`).
-    in_now: bool,
 }
 
 // One record a particle, in one half of a cache line.
 const _: () = assert!(std::mem::size_of::<Record>() == 32);
+
+/// The place of an entry that is not in the current bucket ([`Entry::EMPTY`]'s).
+const OUT: u32 = u32::MAX;
+const _: () = assert!(Entry::EMPTY.place == OUT);
+
+impl Record {
+    /// Whether the entry sits in the current bucket.
+    #[inline]
+    fn in_now(&self) -> bool {
+        self.entry.place != OUT
+    }
+}
 
 /// A note that particle `p`'s entry was due in bucket `slot` of its epoch when it was filed
 /// (8 bytes; see [`LadderQueue::live`] for how an old ticket is told from a live one).
@@ -204,7 +216,7 @@ pub struct LadderQueue {
     far_limit: usize,
     /// An empty log that a drain of the far log refills (no allocation in the event loop).
     far_spare: Vec<Ticket>,
-    /// The current bucket's live entries, latest first (the next one is last).
+    /// The current bucket's live entries ([`BucketHeap`]).
     now: Vec<u32>,
     base: f64,
     inv_width: f64,
@@ -229,42 +241,10 @@ impl LadderQueue {
         r.entry.event(p, r.kind)
     }
 
-    /// Whether `a`'s entry comes before `b`'s in the event order.
-    #[inline]
-    fn less(&self, a: u32, b: u32) -> bool {
-        let (ta, tb) = (
-            self.records[a as usize].entry.time,
-            self.records[b as usize].entry.time,
-        );
-        earlier(ta, tb, || self.entry(a) < self.entry(b))
-    }
-
-    /// Puts `p` into the current bucket, in order.
+    /// Puts `p` into the current bucket.
     #[inline(always)]
     fn push_now(&mut self, p: u32) {
-        let mut k = self.now.len();
-        self.now.push(p);
-        while k > 0 {
-            let q = self.now[k - 1];
-            if !self.less(q, p) {
-                break;
-            }
-            self.now[k] = q;
-            k -= 1;
-        }
-        self.now[k] = p;
-        self.records[p as usize].in_now = true;
-    }
-
-    /// Takes `p` out of the current bucket (most often the last, the event just handed out).
-    #[inline]
-    fn remove_now(&mut self, p: u32) {
-        if self.now.last() == Some(&p) {
-            self.now.pop();
-        } else if let Some(k) = self.now.iter().rposition(|&q| q == p) {
-            self.now.remove(k);
-        }
-        self.records[p as usize].in_now = false;
+        self.heap_push(p);
     }
 
     /// Files particle `p`'s live ticket for bucket `k`.
@@ -316,13 +296,13 @@ impl LadderQueue {
     }
 
     /// Whether ticket `t` of the current bucket names its particle's entry: the entry is
-    /// due in this bucket and not in the current bucket's list already. A moved entry's old
+    /// due in this bucket and not in the current bucket's heap already. A moved entry's old
     /// ticket fails the first test; a second ticket of the same bucket (an entry moved
     /// within it) the second.
     #[inline]
     fn live(&self, t: &Ticket) -> bool {
         let r = &self.records[t.p as usize];
-        !r.in_now && self.index_of(r.entry.time) == self.bucket
+        !r.in_now() && self.index_of(r.entry.time) == self.bucket
     }
 
     /// The bucket of far ticket `t`'s entry if the ticket may still name it (the entry is
@@ -332,7 +312,7 @@ impl LadderQueue {
     fn far_bucket(&self, t: &Ticket) -> Option<u64> {
         let r = &self.records[t.p as usize];
         let k = self.index_of(r.entry.time);
-        (r.entry.time != f64::INFINITY && !r.in_now && k & IN_EPOCH == u64::from(t.slot))
+        (r.entry.time != f64::INFINITY && !r.in_now() && k & IN_EPOCH == u64::from(t.slot))
             .then_some(k)
     }
 
@@ -414,7 +394,7 @@ impl LadderQueue {
             return;
         }
         let mut got = 0;
-        for &q in self.now.iter().rev().skip(1).take(depth) {
+        for &q in self.now.iter().skip(1).take(depth) {
             got += 1;
             model.prefetch(&self.entry(q), got);
         }
@@ -437,16 +417,45 @@ impl LadderQueue {
     }
 }
 
+impl BucketHeap for LadderQueue {
+    #[inline(always)]
+    fn less(&self, a: u32, b: u32) -> bool {
+        let (ra, rb) = (&self.records[a as usize], &self.records[b as usize]);
+        earlier(ra.entry.time, rb.entry.time, || {
+            ra.entry.event(a, ra.kind) < rb.entry.event(b, rb.kind)
+        })
+    }
+
+    #[inline(always)]
+    fn set_place(&mut self, p: u32, k: u32) {
+        self.records[p as usize].entry.place = k;
+    }
+
+    #[inline(always)]
+    fn heap(&self) -> &[u32] {
+        &self.now
+    }
+
+    #[inline(always)]
+    fn heap_mut(&mut self) -> &mut Vec<u32> {
+        &mut self.now
+    }
+}
+
 impl EntryPerParticle for LadderQueue {
     #[inline(always)]
     fn replace(&mut self, p: usize, e: Event) {
         let k = self.index_of(e.time);
-        if self.records[p].in_now {
-            self.remove_now(p as u32);
-        }
+        // The new entry is stored first, and the old one leaves the current bucket after, as
+        // the heap reads nothing of the record it takes out: the record is written while it
+        // is at hand (after the heap's call it cost another bounds check).
         let r = &mut self.records[p];
+        let place = std::mem::replace(&mut r.entry.place, OUT);
         r.entry.store(p as u32, &e);
         r.kind = e.kind;
+        if place != OUT {
+            self.heap_remove(p as u32, place);
+        }
         if e.time != f64::INFINITY {
             self.file(p as u32, k);
         }
@@ -457,7 +466,7 @@ impl EntryPerParticle for LadderQueue {
         if !self.advance() {
             return None;
         }
-        let p = self.now[self.now.len() - 1];
+        let p = self.heap_first()?;
         Some((p as usize, self.entry(p)))
     }
 
@@ -479,7 +488,6 @@ impl<M: Model> Scheduler<M> for LadderQueue {
             self.records.push(Record {
                 entry,
                 kind: e.kind,
-                in_now: false,
             });
         }
         let (now, width) = front_width(self.records.iter().map(|r| r.entry.time));

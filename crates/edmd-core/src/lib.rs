@@ -80,6 +80,7 @@
 //! ```
 
 pub mod alloc;
+mod bucket_heap;
 pub mod calendar;
 pub mod error;
 pub mod event;
