@@ -7,8 +7,8 @@ mod common;
 
 use edmd_2d::{Boundary, Discs, Domain, System};
 use edmd_core::{
-    AllPairs, CalendarQueue, EarliestEventQueue, Elastic, EventHeap, EventRecord, LadderQueue,
-    Model, Scheduler, Simulation, Stop,
+    AllPairs, CalendarQueue, Constant, EarliestEventQueue, Elastic, EventHeap, EventRecord,
+    LadderQueue, Model, Restitution, Scheduler, Simulation, Stop,
 };
 
 type Record = Vec<(u64, bool, usize, usize)>;
@@ -285,4 +285,35 @@ fn an_event_taken_and_put_back_comes_next_again_under_every_scheduler() {
         // The pauses' collisions come on top of the `k` the last stop asks for.
         assert!(got.len() > heap.len(), "{name}: {} collisions", got.len());
     }
+}
+
+/// A granular gas cooling at e = 0.8 (500 discs, φ = 0.05, 40 000 collisions): its kinetic
+/// energy falls more than a thousandfold and its collision rate with √T, so the calendar and
+/// the ladder, whose widths fit the rate at the start, turn sparse and choose their widths
+/// again on the way (`edmd_core::calendar`'s `SPARSE`): the sequence stays the heap's.
+#[test]
+fn a_cooling_gas_whose_queues_choose_their_width_again_keeps_the_heap_sequence() {
+    fn run<S: Scheduler<Discs<Constant>>>(s: &System, scheduler: S) -> (Record, f64) {
+        let e = Restitution::new("e", 0.8).unwrap();
+        let discs = Discs::new(s, Constant { pair: e, wall: e }).unwrap();
+        let start = discs.kinetic_energy();
+        let mut sim = Simulation::new(discs, scheduler, EventRecord::default(), 0.0)
+            .with_rebase_every(u64::MAX);
+        sim.run(Stop::Collisions(40_000));
+        let cooled = sim.model.kinetic_energy() / start;
+        (bits(sim.observer), cooled)
+    }
+    let s = common::system([Boundary::Periodic; 2], 500, 0.05, 81);
+    let (heap, cooled) = run(&s, EventHeap::new());
+    assert_eq!(heap.len(), 40_000);
+    assert!(
+        cooled < 1e-3,
+        "the kinetic energy fell to {cooled} of its start"
+    );
+    assert_same_prefix(&heap, &run(&s, CalendarQueue::new()).0, "calendar");
+    assert_same_prefix(&heap, &run(&s, LadderQueue::new()).0, "ladder");
+    assert!(
+        run(&s, EarliestEventQueue::new()).0 == heap,
+        "earliest-event queue differs"
+    );
 }

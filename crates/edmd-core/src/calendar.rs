@@ -7,7 +7,9 @@
 //! the full event order — so inserting or moving an entry costs O(1) and finding the next one
 //! costs O(log of the bucket's size), independent of N when `w` matches the event rate.
 //! Every bucket holds a single time range, so events leave in exactly the order of
-//! [`crate::Event`]: the sequence is bit-identical to the other schedulers'.
+//! [`crate::Event`]: the sequence is bit-identical to the other schedulers', whatever the
+//! width. So the width is chosen again, without predicting anything, when the walk finds the
+//! buckets sparse for the event rate ([`SPARSE`]), as when a granular gas cools.
 
 use crate::bucket_heap::BucketHeap;
 use crate::event::{Event, EventKind};
@@ -17,6 +19,56 @@ use crate::scheduler::{
 };
 
 const NONE: u32 = u32::MAX;
+
+/// The walk re-buckets the queue ([`CalendarQueue::rebucket`]) when a lap of the ring (2N
+/// buckets or a few more, jumps over empty ones included) passed `SPARSE` buckets or more an
+/// entry it took: the width, chosen for the event rate at the last rebuild, has become too
+/// narrow for it. At the width's choice the walk passes about one bucket an entry (about one
+/// entry a bucket at the front); a gas cooling from T = 1 to 5·10⁻⁴ passed ~45, its collision
+/// rate having fallen as √T, and most entries waited beyond the ring, in the overflow list that
+/// every jump walks. The laps are checked when the walk passes the ring's first slot or jumps,
+/// so that the other steps pay nothing for it; and a re-bucketing waits for N / `SPARSE`
+/// entries taken since the last choice, so that its O(N) costs at most `SPARSE` moves an
+/// entry, however few entries are left.
+pub(crate) const SPARSE: u64 = 8;
+
+/// The walk's lap ([`SPARSE`]): the bucket it began at and the entries taken since, and the
+/// entries taken in the laps before since the width was chosen.
+#[derive(Debug, Clone, Copy, Default)]
+pub(crate) struct Lap {
+    from: u64,
+    /// Entries taken into the current bucket since the lap began.
+    pub(crate) taken: u64,
+    before: u64,
+}
+
+impl Lap {
+    /// The first lap of a width chosen at `bucket`.
+    pub(crate) fn at(bucket: u64) -> Self {
+        Lap {
+            from: bucket,
+            taken: 0,
+            before: 0,
+        }
+    }
+
+    /// Whether the lap, now at `bucket`, has covered `span` buckets with fewer than one entry
+    /// taken in [`SPARSE`] of them, N / [`SPARSE`] entries or more having been taken since the
+    /// width was chosen for `n` particles; a lap that has covered `span` begins again at
+    /// `bucket`.
+    #[inline]
+    pub(crate) fn ends_sparse(&mut self, bucket: u64, span: u64, n: usize) -> bool {
+        let walked = bucket - self.from;
+        if walked < span {
+            return false;
+        }
+        self.before += self.taken;
+        let sparse = walked >= SPARSE * self.taken && self.before >= n as u64 / SPARSE;
+        self.from = bucket;
+        self.taken = 0;
+        sparse
+    }
+}
 
 /// Entries the current bucket's heap has room for without growing (4 KiB).
 const CURRENT_ROOM: usize = 1024;
@@ -135,6 +187,11 @@ pub struct CalendarQueue {
     inv_width: f64,
     bucket: u64,
     mask: u64,
+    /// The walk's lap ([`SPARSE`]).
+    lap: Lap,
+    /// Entries filed, for the tests of the walk's work.
+    #[cfg(test)]
+    filed: u64,
     /// [`Model::look_ahead`], asked at the rebuild.
     ahead: usize,
 }
@@ -238,6 +295,10 @@ impl CalendarQueue {
 
     /// [`CalendarQueue::attach`] with the bucket index of the entry's time already computed.
     fn attach_at(&mut self, p: u32, k: u64) {
+        #[cfg(test)]
+        {
+            self.filed += 1;
+        }
         if self.nodes[p as usize].entry.time == f64::INFINITY {
             self.nodes[p as usize].entry.place = NOWHERE;
             return;
@@ -287,7 +348,15 @@ impl CalendarQueue {
                 if self.overflow == NONE {
                     return false;
                 }
-                // Nothing near: jump to the earliest far entry.
+                // Nothing near: jump to the earliest far entry, unless that ends a sparse lap.
+                if self.lap.ends_sparse(
+                    self.overflow_min,
+                    self.heads.len() as u64,
+                    self.kinds.len(),
+                ) {
+                    self.rebucket();
+                    continue;
+                }
                 self.bucket = self.overflow_min;
                 self.drain_overflow();
                 continue;
@@ -302,6 +371,14 @@ impl CalendarQueue {
                 self.drain_overflow();
             }
             let slot = (self.bucket & self.mask) as usize;
+            if slot == 0
+                && self
+                    .lap
+                    .ends_sparse(self.bucket, self.heads.len() as u64, self.kinds.len())
+            {
+                self.rebucket();
+                continue;
+            }
             let mut p = self.heads[slot];
             self.heads[slot] = NONE;
             while p != NONE {
@@ -309,10 +386,36 @@ impl CalendarQueue {
                 self.in_ring -= 1;
                 self.nodes[p as usize].entry.place = CURRENT;
                 self.heap_push(p);
+                self.lap.taken += 1;
                 p = n;
             }
         }
         true
+    }
+
+    /// Chooses the bucket width from the entries' times ([`front_width`]) and files every
+    /// entry again, from an empty ring, overflow and current bucket at the earliest entry's
+    /// time; no event is predicted again. The end of every rebuild, and the walk's answer to a
+    /// sparse lap ([`SPARSE`]): the event order does not depend on the width, so the sequence
+    /// stays the other schedulers'. The walk calls it with the current bucket empty, at most
+    /// once a lap of the ring.
+    #[cold]
+    #[inline(never)]
+    fn rebucket(&mut self) {
+        let n = self.kinds.len();
+        let (now, width) = front_width(self.nodes[..n].iter().map(|node| node.entry.time));
+        self.base = if now.is_finite() { now } else { 0.0 };
+        self.inv_width = 1.0 / width;
+        self.bucket = 0;
+        self.lap = Lap::at(0);
+        self.heads.fill(NONE);
+        self.current.clear();
+        self.overflow = NONE;
+        self.overflow_min = u64::MAX;
+        self.in_ring = 0;
+        for p in 0..n as u32 {
+            self.attach(p);
+        }
     }
 
     /// The children of the current bucket's heap root (none, one or two): after the root,
@@ -504,11 +607,7 @@ impl<M: Model> Scheduler<M> for CalendarQueue {
             self.kinds.push(e.kind);
         }
         self.nodes.push(EMPTY_NODE);
-        let (now, width) = front_width(self.nodes[..n].iter().map(|node| node.entry.time));
         let buckets = (2 * n).next_power_of_two().max(16);
-        self.base = if now.is_finite() { now } else { 0.0 };
-        self.inv_width = 1.0 / width;
-        self.bucket = 0;
         self.mask = buckets as u64 - 1;
         self.heads.clear();
         self.heads.resize(buckets, NONE);
@@ -516,13 +615,8 @@ impl<M: Model> Scheduler<M> for CalendarQueue {
         // event loop from growing it when one bucket happens to gather a crowd.
         self.current.clear();
         self.current.reserve(CURRENT_ROOM.min(n));
-        self.overflow = NONE;
-        self.overflow_min = u64::MAX;
-        self.in_ring = 0;
         self.ahead = model.look_ahead();
-        for p in 0..n as u32 {
-            self.attach(p);
-        }
+        self.rebucket();
     }
 
     #[inline]
@@ -598,6 +692,68 @@ mod tests {
                 .map(|(k, &far)| vec![(k + 1) as f64 * 1e-300, 6e-300, far])
                 .collect(),
         );
+    }
+
+    /// Events, the buckets walked between them, the entries filed and the re-bucketings, for
+    /// `q` on `m` (`probe`: the queue's current bucket, which a re-bucketing sets back to 0,
+    /// and its count of entries filed).
+    fn walk<S: Scheduler<Timers>>(mut q: S, mut m: Timers, probe: fn(&S) -> [u64; 2]) -> [u64; 4] {
+        q.rebuild(&m);
+        let [mut events, mut walked, mut rebuckets] = [0, 0, 0];
+        let [mut at, filed_at_start] = probe(&q);
+        while let Some(e) = q.next(&m, f64::INFINITY) {
+            let b = probe(&q)[0];
+            if b >= at {
+                walked += b - at;
+            } else {
+                walked += b;
+                rebuckets += 1;
+            }
+            at = b;
+            events += 1;
+            let o = m.execute(&e, &mut ());
+            q.update(&m, o);
+        }
+        [events, walked, probe(&q)[1] - filed_at_start, rebuckets]
+    }
+
+    /// Timers whose steps grow by 3 % a firing, as the collisions of a cooling gas thin out
+    /// (the rate falls ~1 200-fold over the run), leave in the heap's order; and the calendar
+    /// and the ladder choose their width again as they go. Over the run they walk ~2 buckets an
+    /// event and file ~1.5–1.7 entries an event; with the width chosen at the start they walked
+    /// 25 and filed 12.4 (calendar) and 8.9 (ladder), most entries beyond the ring.
+    #[test]
+    fn a_falling_event_rate_re_buckets_the_queue_and_keeps_the_heaps_order() {
+        let times: Vec<Vec<f64>> = (0..1000u64)
+            .map(|i| {
+                let mut t = (i * 2_654_435_761 % 1000) as f64 * 1e-3;
+                let mut step = 1.0;
+                (0..240u64)
+                    .map(|c| {
+                        let jitter = ((i * 40_503 + c * 2_654_435_761) % 1000) as f64 * 1e-3;
+                        t += step * (0.5 + jitter);
+                        step *= 1.03;
+                        t
+                    })
+                    .collect()
+            })
+            .collect();
+        assert_heap_order(times.clone());
+        let m = Timers::new(times);
+        let calendar = walk(CalendarQueue::new(), m.clone(), |q| [q.bucket, q.filed]);
+        let ladder = walk(crate::LadderQueue::new(), m, crate::LadderQueue::probe);
+        for [events, walked, filed, rebuckets] in [calendar, ladder] {
+            assert_eq!(events, 240_000);
+            assert!(rebuckets >= 2, "{rebuckets} re-bucketings");
+            assert!(
+                walked < 4 * events,
+                "{walked} buckets walked for {events} events"
+            );
+            assert!(
+                filed < 3 * events,
+                "{filed} entries filed for {events} events"
+            );
+        }
     }
 
     #[test]

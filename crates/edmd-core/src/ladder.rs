@@ -20,7 +20,7 @@
 //! switches.
 
 use crate::bucket_heap::BucketHeap;
-use crate::calendar::{bucket_index, front_width, Entry};
+use crate::calendar::{bucket_index, front_width, Entry, Lap};
 use crate::event::{Event, EventKind};
 use crate::model::{Model, Outcome};
 use crate::scheduler::{
@@ -221,6 +221,11 @@ pub struct LadderQueue {
     base: f64,
     inv_width: f64,
     bucket: u64,
+    /// The walk's lap, as the calendar's (its `SPARSE`), checked as each epoch begins.
+    lap: Lap,
+    /// Entries filed, for the tests of the walk's work.
+    #[cfg(test)]
+    filed: u64,
     ahead: usize,
 }
 
@@ -250,6 +255,10 @@ impl LadderQueue {
     /// Files particle `p`'s live ticket for bucket `k`.
     #[inline(always)]
     fn file(&mut self, p: u32, k: u64) {
+        #[cfg(test)]
+        {
+            self.filed += 1;
+        }
         let k = k.max(self.bucket);
         if k == self.bucket {
             return self.push_now(p);
@@ -342,6 +351,16 @@ impl LadderQueue {
                     self.enter(self.bucket >> EPOCH_BITS);
                 }
             }
+            if self.bucket & IN_EPOCH == 0
+                && self.lap.ends_sparse(
+                    self.bucket,
+                    (self.logs.len() * EPOCH) as u64,
+                    self.records.len(),
+                )
+            {
+                self.rebucket();
+                continue;
+            }
             let slot = (self.bucket & IN_EPOCH) as usize;
             let count = self.buckets[slot].len();
             self.in_buckets -= count;
@@ -349,6 +368,7 @@ impl LadderQueue {
                 let t = self.buckets[slot][k];
                 if self.live(&t) {
                     self.push_now(t.p);
+                    self.lap.taken += 1;
                 }
             }
             self.buckets[slot].clear();
@@ -380,6 +400,48 @@ impl LadderQueue {
             }
             self.far_spare = far;
         }
+    }
+
+    /// Chooses the bucket width from the entries' times ([`front_width`]) and files every
+    /// entry again, from empty buckets, logs and far log at the earliest entry's time; no
+    /// event is predicted again. The end of every rebuild, and the walk's answer to a sparse
+    /// lap, as in the calendar (its `SPARSE`): the event order does not depend on the width, so
+    /// the sequence stays the other schedulers'.
+    #[cold]
+    #[inline(never)]
+    fn rebucket(&mut self) {
+        let n = self.records.len();
+        let (now, width) = front_width(self.records.iter().map(|r| r.entry.time));
+        self.base = if now.is_finite() { now } else { 0.0 };
+        self.inv_width = 1.0 / width;
+        self.bucket = 0;
+        self.lap = Lap::at(0);
+        for b in &mut self.buckets {
+            b.clear();
+        }
+        self.logs.fill(EMPTY_LOG);
+        self.pool.reset(pool_room(n, self.logs.len()));
+        self.in_buckets = 0;
+        self.in_logs = 0;
+        self.far.clear();
+        self.far_min = u64::MAX;
+        self.far_limit = n.max(1024);
+        self.now.clear();
+        for p in 0..n {
+            let r = &mut self.records[p];
+            r.entry.place = OUT;
+            let t = r.entry.time;
+            if t != f64::INFINITY {
+                let k = self.index_of(t);
+                self.file(p as u32, k);
+            }
+        }
+    }
+
+    /// The current bucket and the entries filed (for the calendar's tests of the walk).
+    #[cfg(test)]
+    pub(crate) fn probe(&self) -> [u64; 2] {
+        [self.bucket, self.filed]
     }
 
     /// Tells the model which events are probably next ([`Model::prefetch`]), up to
@@ -490,10 +552,6 @@ impl<M: Model> Scheduler<M> for LadderQueue {
                 kind: e.kind,
             });
         }
-        let (now, width) = front_width(self.records.iter().map(|r| r.entry.time));
-        self.base = if now.is_finite() { now } else { 0.0 };
-        self.inv_width = 1.0 / width;
-        self.bucket = 0;
         // The ring of logs spans about 2N buckets, as the calendar's ring.
         let logs = (2 * n).div_ceil(EPOCH).next_power_of_two().max(2);
         // Room up front for what the vectors hold at their fullest, so that the event loop does
@@ -503,31 +561,17 @@ impl<M: Model> Scheduler<M> for LadderQueue {
         // resident.
         self.buckets.resize_with(EPOCH, Vec::new);
         for b in &mut self.buckets {
-            b.clear();
             b.reserve(BUCKET_ROOM);
         }
         self.logs.clear();
         self.logs.resize(logs, EMPTY_LOG);
-        self.pool.reset(pool_room(n, logs));
         self.far_spare.clear();
         self.far_spare.reserve(far_room(n));
         self.log_mask = logs as u64 - 1;
-        self.in_buckets = 0;
-        self.in_logs = 0;
-        self.far.clear();
         self.far.reserve(far_room(n));
-        self.far_min = u64::MAX;
-        self.far_limit = n.max(1024);
-        self.now.clear();
         self.now.reserve(NOW_ROOM.min(n));
         self.ahead = model.look_ahead();
-        for p in 0..n {
-            let t = self.records[p].entry.time;
-            if t != f64::INFINITY {
-                let k = self.index_of(t);
-                self.file(p as u32, k);
-            }
-        }
+        self.rebucket();
     }
 
     #[inline]
