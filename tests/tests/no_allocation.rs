@@ -161,3 +161,27 @@ fn an_elastic_rod_chain_in_a_box_runs_without_allocating() {
     );
     assert_no_allocations(chain, LadderQueue::new(), 2, 20_000, 20_000, 100_000);
 }
+
+#[test]
+fn a_cooling_gas_whose_queues_re_bucket_runs_without_allocating() {
+    // The rate falls as the gas cools (e = 0.8, its energy down a thousandfold in 30 000
+    // collisions) and the origin never moves: the calendar and the ladder choose their bucket
+    // widths again from the walk, in place.
+    let p = discs_scene(
+        r#"{"dimension": 2, "box": {"size": [177, 177], "x": "periodic", "y": "periodic"},
+            "radius": 1, "restitution": 0.8,
+            "generate": {"count": 500, "positions": "random", "velocities": {"maxwell": {"temperature": 1}}},
+            "seed": 81, "stop": {"collisions": 1}}"#,
+    );
+    let e = Restitution::new("e", 0.8).unwrap();
+    let discs = p.discs(Constant { pair: e, wall: e }).unwrap();
+    assert_no_allocations(
+        discs.clone(),
+        CalendarQueue::new(),
+        0,
+        u64::MAX,
+        2_000,
+        30_000,
+    );
+    assert_no_allocations(discs, LadderQueue::new(), 0, u64::MAX, 2_000, 30_000);
+}

@@ -559,8 +559,10 @@ impl<M: Model> Scheduler<M> for LadderQueue {
         // held at most 16 tickets, the far log 65 % of N (`bench --one`, 10⁵ rods and 10⁵
         // discs at φ = 0.6), the logs' pool [`pool_room`]. Room that is not written is not
         // resident.
+        // (Emptied before the room is asked for: `reserve` counts from the length.)
         self.buckets.resize_with(EPOCH, Vec::new);
         for b in &mut self.buckets {
+            b.clear();
             b.reserve(BUCKET_ROOM);
         }
         self.logs.clear();
@@ -568,7 +570,9 @@ impl<M: Model> Scheduler<M> for LadderQueue {
         self.far_spare.clear();
         self.far_spare.reserve(far_room(n));
         self.log_mask = logs as u64 - 1;
+        self.far.clear();
         self.far.reserve(far_room(n));
+        self.now.clear();
         self.now.reserve(NOW_ROOM.min(n));
         self.ahead = model.look_ahead();
         self.rebucket();
