@@ -403,9 +403,7 @@ impl CalendarQueue {
     #[inline(never)]
     fn rebucket(&mut self) {
         let n = self.kinds.len();
-        let (now, width) = front_width(self.nodes[..n].iter().map(|node| node.entry.time));
-        self.base = if now.is_finite() { now } else { 0.0 };
-        self.inv_width = 1.0 / width;
+        (self.base, self.inv_width) = bucketing(self.nodes[..n].iter().map(|node| node.entry.time));
         self.bucket = 0;
         self.lap = Lap::at(0);
         self.heads.fill(NONE);
@@ -522,6 +520,13 @@ pub(crate) fn front_width<I: Iterator<Item = f64> + Clone>(times: I) -> (f64, f6
     let near = times().filter(|&t| t - now < span).count();
     let width = if mean > 0.0 { span / near as f64 } else { 1.0 };
     (now, width)
+}
+
+/// The base (the earliest finite time, or 0) and the inverse bucket width of a bucketing of
+/// `times` ([`front_width`]), as both bucket queues choose them.
+pub(crate) fn bucketing<I: Iterator<Item = f64> + Clone>(times: I) -> (f64, f64) {
+    let (now, width) = front_width(times);
+    (if now.is_finite() { now } else { 0.0 }, 1.0 / width)
 }
 
 #[derive(Debug, Clone, Copy)]

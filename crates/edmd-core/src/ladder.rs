@@ -20,7 +20,7 @@
 //! switches.
 
 use crate::bucket_heap::BucketHeap;
-use crate::calendar::{bucket_index, front_width, Entry, Lap};
+use crate::calendar::{bucket_index, bucketing, Entry, Lap};
 use crate::event::{Event, EventKind};
 use crate::model::{Model, Outcome};
 use crate::scheduler::{
@@ -246,12 +246,6 @@ impl LadderQueue {
         r.entry.event(p, r.kind)
     }
 
-    /// Puts `p` into the current bucket.
-    #[inline(always)]
-    fn push_now(&mut self, p: u32) {
-        self.heap_push(p);
-    }
-
     /// Files particle `p`'s live ticket for bucket `k`.
     #[inline(always)]
     fn file(&mut self, p: u32, k: u64) {
@@ -261,7 +255,7 @@ impl LadderQueue {
         }
         let k = k.max(self.bucket);
         if k == self.bucket {
-            return self.push_now(p);
+            return self.heap_push(p);
         }
         let t = Ticket {
             p,
@@ -367,7 +361,7 @@ impl LadderQueue {
             for k in 0..count {
                 let t = self.buckets[slot][k];
                 if self.live(&t) {
-                    self.push_now(t.p);
+                    self.heap_push(t.p);
                     self.lap.taken += 1;
                 }
             }
@@ -402,7 +396,7 @@ impl LadderQueue {
         }
     }
 
-    /// Chooses the bucket width from the entries' times ([`front_width`]) and files every
+    /// Chooses the bucket width from the entries' times (the calendar's) and files every
     /// entry again, from empty buckets, logs and far log at the earliest entry's time; no
     /// event is predicted again. The end of every rebuild, and the walk's answer to a sparse
     /// lap, as in the calendar (its `SPARSE`): the event order does not depend on the width, so
@@ -411,9 +405,7 @@ impl LadderQueue {
     #[inline(never)]
     fn rebucket(&mut self) {
         let n = self.records.len();
-        let (now, width) = front_width(self.records.iter().map(|r| r.entry.time));
-        self.base = if now.is_finite() { now } else { 0.0 };
-        self.inv_width = 1.0 / width;
+        (self.base, self.inv_width) = bucketing(self.records.iter().map(|r| r.entry.time));
         self.bucket = 0;
         self.lap = Lap::at(0);
         for b in &mut self.buckets {
