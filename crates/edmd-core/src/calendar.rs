@@ -614,7 +614,7 @@ impl<M: Model> Scheduler<M> for CalendarQueue {
         self.nodes.push(EMPTY_NODE);
         let buckets = (2 * n).next_power_of_two().max(16);
         self.mask = buckets as u64 - 1;
-        self.heads.clear();
+        // (Every head is emptied by the re-bucketing below.)
         self.heads.resize(buckets, NONE);
         // The current bucket holds about one entry; room for many more up front keeps the
         // event loop from growing it when one bucket happens to gather a crowd.

@@ -420,6 +420,8 @@ impl LadderQueue {
         self.far_limit = n.max(1024);
         self.now.clear();
         for p in 0..n {
+            // Every place is cleared: the epoch just begun may have filed far entries into the
+            // current bucket before the walk found its lap sparse.
             let r = &mut self.records[p];
             r.entry.place = OUT;
             let t = r.entry.time;
