@@ -80,13 +80,13 @@ pub(crate) trait BucketHeap {
     }
 
     /// Moves `last`, just put in the hole at `k`, to its place: up if it beats the hole's
-    /// parent, else down.
+    /// parent, else down by [`BucketHeap::sift_down_to_bottom`].
     #[inline(never)]
     fn heap_settle(&mut self, k: usize, last: u32) {
         if k > 0 && self.less(last, self.heap()[(k - 1) / 2]) {
             self.sift_up(k);
         } else if 2 * k + 1 < self.heap().len() {
-            self.sift_down(k);
+            self.sift_down_to_bottom(k);
         }
     }
 
@@ -105,8 +105,16 @@ pub(crate) trait BucketHeap {
         self.heap_put(k, p);
     }
 
+    /// Moves the entry at `k`, which its parent (if any) does not beat, down to its place
+    /// the way `std`'s `BinaryHeap::pop` does (Floyd): the hole goes all the way down the
+    /// path of the lesser children, one compare a level, and the entry climbs back from the
+    /// bottom, which it seldom leaves: it was the heap's last, among its latest. A sift
+    /// that stops where the entry fits takes two compares a level; in a wave of
+    /// simultaneous events, where the current bucket holds thousands, that was most of the
+    /// calendar's time (2 000 beads at equal gaps and speeds hitting a wall: 1 951 → 1 745
+    /// instructions a collision; docs/performance.md, twenty-fifth round).
     #[inline]
-    fn sift_down(&mut self, mut k: usize) {
+    fn sift_down_to_bottom(&mut self, mut k: usize) {
         let n = self.heap().len();
         let p = self.heap()[k];
         loop {
@@ -121,13 +129,11 @@ pub(crate) trait BucketHeap {
                 l
             };
             let q = self.heap()[c];
-            if !self.less(q, p) {
-                break;
-            }
             self.heap_put(k, q);
             k = c;
         }
-        self.heap_put(k, p);
+        self.heap_mut()[k] = p;
+        self.sift_up(k);
     }
 }
 

@@ -155,6 +155,12 @@ impl Entry {
         self.count_j = e.count_j;
     }
 
+    /// [`Event::tie`] of particle `p`'s entry of kind `kind`, without the rest of the event.
+    #[inline(always)]
+    pub(crate) fn tie(&self, p: u32, kind: EventKind) -> (u64, u32) {
+        self.event(p, kind).tie()
+    }
+
     /// Particle `p`'s entry, of kind `kind`, as the event it was.
     #[inline]
     pub(crate) fn event(&self, p: u32, kind: EventKind) -> Event {
@@ -260,6 +266,12 @@ impl CalendarQueue {
         self.nodes[p as usize]
             .entry
             .event(p, self.kinds[p as usize])
+    }
+
+    /// Particle `p`'s entry's tie key ([`Event::tie`]).
+    #[inline(always)]
+    fn tie(&self, p: u32) -> (u64, u32) {
+        self.nodes[p as usize].entry.tie(p, self.kinds[p as usize])
     }
 
     /// [`BucketHeap::heap_push`] out of line, for [`CalendarQueue::attach_at`]: inlined, the
@@ -543,7 +555,7 @@ impl BucketHeap for CalendarQueue {
             self.nodes[a as usize].entry.time,
             self.nodes[b as usize].entry.time,
         );
-        earlier(ta, tb, || self.entry(a) < self.entry(b))
+        earlier(ta, tb, || self.tie(a), || self.tie(b))
     }
 
     /// In the node's `prev`: an entry in the heap is in no list.

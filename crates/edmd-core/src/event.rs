@@ -109,8 +109,8 @@ impl Event {
 
     /// The tie-break after the time: `(i, kind)` packed in one integer, then `j`. Pair
     /// indices and wall or face numbers are `u32`, the kind two bits.
-    #[inline]
-    fn tie(&self) -> (u64, u32) {
+    #[inline(always)]
+    pub(crate) fn tie(&self) -> (u64, u32) {
         ((u64::from(self.i) << 2) | self.kind as u64, self.j)
     }
 }

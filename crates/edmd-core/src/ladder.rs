@@ -477,9 +477,12 @@ impl BucketHeap for LadderQueue {
     #[inline(always)]
     fn less(&self, a: u32, b: u32) -> bool {
         let (ra, rb) = (&self.records[a as usize], &self.records[b as usize]);
-        earlier(ra.entry.time, rb.entry.time, || {
-            ra.entry.event(a, ra.kind) < rb.entry.event(b, rb.kind)
-        })
+        earlier(
+            ra.entry.time,
+            rb.entry.time,
+            || ra.entry.tie(a, ra.kind),
+            || rb.entry.tie(b, rb.kind),
+        )
     }
 
     #[inline(always)]

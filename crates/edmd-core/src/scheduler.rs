@@ -223,16 +223,30 @@ pub(crate) fn next_entry<M: Model, Q: EntryPerParticle>(
     }
 }
 
-/// Whether an entry of time `ta` comes before one of time `tb` in the event order: the times
-/// decide but for an exact tie (or a NaN), which `tie`, the whole events compared, settles.
+/// Whether an entry of time `ta` comes before one of time `tb` in the event order
+/// ([`Event`]'s `Ord`, from the parts the queues keep): the times decide but for an exact tie
+/// (or a NaN, which orders after every time and equal to itself), which the entries' tie keys
+/// ([`Event::tie`], from `tie_a` and `tie_b`) settle. Only the keys are built, not the whole
+/// events, whose compare would test the times again: in a wave of simultaneous events every
+/// compare of a bucket's heap is a tie (the calendar took 2 700 instructions a collision on
+/// 2 000 beads at equal gaps and speeds hitting a wall, the event heap 1 000).
 #[inline(always)]
-pub(crate) fn earlier(ta: f64, tb: f64, tie: impl FnOnce() -> bool) -> bool {
+pub(crate) fn earlier(
+    ta: f64,
+    tb: f64,
+    tie_a: impl FnOnce() -> (u64, u32),
+    tie_b: impl FnOnce() -> (u64, u32),
+) -> bool {
     if ta < tb {
         true
     } else if ta > tb {
         false
     } else {
-        tie()
+        match (ta.is_nan(), tb.is_nan()) {
+            (false, true) => true,
+            (true, false) => false,
+            _ => tie_a() < tie_b(),
+        }
     }
 }
 
