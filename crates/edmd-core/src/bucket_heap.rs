@@ -10,7 +10,8 @@
 //! ladder's current bucket was a vector kept sorted, one compare a move when it holds one entry,
 //! but O(k) a move when it holds many: 5 000 such beads took 46 s under the ladder against 2.4 s
 //! under the event heap, and take 2.3 s with this heap; docs/performance.md, twenty-fourth
-//! round.)
+//! round; 1.2–1.4 s since its compares settle ties by the tie keys alone and its removal
+//! sends the hole to the bottom, twenty-fifth round.)
 
 /// The current bucket's heap, kept by the queue that implements the first four methods: the
 /// event order of two particles' entries, a word of each particle's record for its place in
