@@ -106,13 +106,13 @@ pub(crate) trait BucketHeap {
         self.heap_put(k, p);
     }
 
-    /// Moves the entry at `k`, which its parent (if any) does not beat, down to its place
+    /// Moves the entry at `k`, which does not beat its parent (if any), down to its place
     /// the way `std`'s `BinaryHeap::pop` does (Floyd): the hole goes all the way down the
     /// path of the lesser children, one compare a level, and the entry climbs back from the
     /// bottom, which it seldom leaves: it was the heap's last, among its latest. A sift
     /// that stops where the entry fits takes two compares a level; in a wave of
     /// simultaneous events, where the current bucket holds thousands, that was most of the
-    /// calendar's time (2 000 beads at equal gaps and speeds hitting a wall: 1 951 → 1 745
+    /// calendar's time (2 000 beads at equal gaps and speeds hitting a wall: 1 951 → 1 746
     /// instructions a collision; docs/performance.md, twenty-fifth round).
     #[inline]
     fn sift_down_to_bottom(&mut self, mut k: usize) {
