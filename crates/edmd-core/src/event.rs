@@ -131,7 +131,8 @@ impl Ord for Event {
     /// This compare runs inside every heap sift and every prediction, so it is written out: two
     /// float compares decide almost every call, and only exact ties look at the indices. NaN
     /// (never a valid event time) orders after everything, equal to itself, as with
-    /// `ordered_float::OrderedFloat`; 0.0 and −0.0 are equal.
+    /// `ordered_float::OrderedFloat`; 0.0 and −0.0 are equal. The one-entry queues order their
+    /// entries by the same rule from the parts they keep (`scheduler::earlier`).
     #[inline]
     fn cmp(&self, other: &Self) -> Ordering {
         if self.time < other.time {

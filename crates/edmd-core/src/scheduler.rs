@@ -229,7 +229,9 @@ pub(crate) fn next_entry<M: Model, Q: EntryPerParticle>(
 /// ([`Event::tie`], from `tie_a` and `tie_b`) settle. Only the keys are built, not the whole
 /// events, whose compare would test the times again: in a wave of simultaneous events every
 /// compare of a bucket's heap is a tie (the calendar took 2 700 instructions a collision on
-/// 2 000 beads at equal gaps and speeds hitting a wall, the event heap 1 000).
+/// 2 000 beads at equal gaps and speeds hitting a wall, the event heap 1 000). The rule is
+/// `Event::cmp`'s, written again for a bool: one three-way function serving both cost the
+/// wave 2 213 instructions a collision against 1 746, and the event heap 1 060 against 1 012.
 #[inline(always)]
 pub(crate) fn earlier(
     ta: f64,
